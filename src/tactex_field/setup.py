@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+package_name = 'tactex_field'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='tactex developers',
+    maintainer_email='tactex@example.org',
+    description='Dynamic potential field server for tactile exploration.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'field = tactex_field.field_node:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Grasp affordances from tactile point sets. Capability arrives with its issue; see README."""

@@ -1,0 +1,3 @@
+# Forward kinematics of all RCPs for one control step; header.stamp is the step's sim time.
+std_msgs/Header header
+RcpState[] rcps
