@@ -1,0 +1,52 @@
+# Default parameters of the tactex graph, keyed by node name (any namespace). The orchestrator passes this
+# file to every node, then a run file with the run's own values (URDF, object, seed, start pose).
+/**/sim:
+  ros__parameters:
+    time_step: 0.02           # physics step [s]
+    substeps: 2               # physics steps per 40 ms control step
+    solver_iterations: 10
+    gravity: -9.81
+    hand_friction: 0.3
+    object_friction: 0.5
+    command_timeout: 2.0      # wall seconds before a missing command is reported
+    world_frame: world
+
+/**/tactile:
+  ros__parameters:
+    force_threshold: 0.05     # [N]
+    position_noise: 0.0005    # [m], std. dev.
+    normal_source: sensor     # 'sensor' (estimated from the sensor geometry) or 'true' (ablation)
+    voxel_size: 0.003         # de-duplication voxel [m]
+    cloud_publish_period: 0.5 # sim seconds between contact_cloud messages
+    world_frame: world
+
+/**/field:
+  ros__parameters:
+    grid_spacing: 0.015
+    grid_margin: 0.02
+    gain: 2.0e-5
+    max_speed: 0.08
+    attractive_charge: 1.0
+    repulsive_charge: 0.5
+    softening: 0.005
+    deletion_radius: 0.015
+    explored_radius: 0.015
+    repulsive_spacing: 0.004
+    estimate_position_noise: 0.01
+    estimate_orientation_noise: 0.05
+    estimate_size_noise: 0.1
+    default_strategy: dpf
+    feedback_every: 5
+    status_every: 5
+    markers_every: 25
+    world_frame: world
+
+/**/vmc:
+  ros__parameters:
+    limit_margin: 0.02
+    velocity_scale: 1.0
+    world_frame: world
+
+/**/recorder:
+  ros__parameters:
+    discovery_period: 0.1

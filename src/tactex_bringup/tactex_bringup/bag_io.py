@@ -1,0 +1,158 @@
+"""Writing and reading tactex bags: rosbag2 directories with one zstd-chunked MCAP file (no rclpy).
+
+Bags are written with ``rosbags`` so that every topic carries a full ``ros2msg`` definition, including the
+project's own interfaces, and can be read back by ``rosbags``, ``mcap_ros2`` and Foxglove alike.
+"""
+
+import os
+from pathlib import Path
+
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2.metadata import parse_qos
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.base import TypesysError
+
+
+def topic_selected(topic, prefixes, include_hidden=False):
+    """Return True when ``topic`` is recorded: under one of the absolute ``prefixes`` and, unless
+    ``include_hidden``, not hidden (no name token starting with ``_``, e.g. action internals).
+
+    Prefixes match whole name tokens, so ``/t`` selects ``/t`` and ``/t/x`` but not ``/tf``; ``/``
+    selects every topic, including ``/clock``, ``/rosout`` and ``/parameter_events``.
+    """
+    if not include_hidden and any(token.startswith('_') for token in topic.split('/')):
+        return False
+    return any(topic == prefix.rstrip('/') or topic.startswith(prefix.rstrip('/') + '/')
+               for prefix in prefixes)
+
+
+def build_typestore(prefixes=None):
+    """Return the ROS 2 Jazzy typestore extended by the .msg files installed under the ament prefixes.
+
+    ``prefixes`` defaults to ``AMENT_PREFIX_PATH``. Every ``<prefix>/share/<pkg>/msg/*.msg`` whose type
+    is not in the Jazzy store is registered; a file that does not parse is left out, so a topic of that
+    type is reported as unknown by :meth:`BagWriter.add_topic` instead of breaking every other topic.
+    """
+    if prefixes is None:
+        prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    found = {}
+    for prefix in prefixes:
+        for msg_file in sorted(Path(prefix, 'share').glob('*/msg/*.msg')):
+            name = f'{msg_file.parent.parent.name}/msg/{msg_file.stem}'
+            if name in typestore.fielddefs or name in found:
+                continue
+            try:
+                found.update(get_types_from_msg(msg_file.read_text(encoding='utf-8'), name))
+            except TypesysError:
+                continue
+    if found:
+        typestore.register(found)
+    return typestore
+
+
+class BagWriter:
+    """A rosbag2 (version 9) MCAP bag with zstd-compressed chunks, written from serialized CDR messages.
+
+    The bag directory must not exist yet. ``metadata.yaml`` and the MCAP summary are only written by
+    :meth:`close`, so callers close it in a ``finally`` (or use the writer as a context manager).
+    """
+
+    def __init__(self, path, typestore=None):
+        """Create the bag directory at ``path``; raise ``FileExistsError`` when it exists already."""
+        path = Path(path)
+        if path.exists():
+            raise FileExistsError(f'bag {path} exists already, not overwriting')
+        self.path = path
+        self._typestore = typestore if typestore is not None else build_typestore()
+        self._writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self._writer.open()
+        self._connections = {}
+
+    def add_topic(self, topic, msgtype, offered_qos=None):
+        """Add ``topic`` of ``msgtype`` (e.g. ``std_msgs/msg/String``); return False if the type is unknown.
+
+        ``offered_qos`` is the publishers' QoS in rosbag2's ``offered_qos_profiles`` form (a YAML string or
+        a list of dicts with history, depth, reliability, durability, deadline, lifespan, liveliness,
+        liveliness_lease_duration, avoid_ros_namespace_conventions), or None.
+        A type the typestore cannot describe is skipped: the caller reports it and does not write it.
+        """
+        if topic in self._connections:
+            raise ValueError(f'topic {topic} was added already')
+        try:
+            msgdef, _ = self._typestore.generate_msgdef(msgtype, ros_version=2)
+            rihs01 = self._typestore.hash_rihs01(msgtype)
+        except (KeyError, TypesysError):
+            return False
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, msgdef=msgdef, rihs01=rihs01,
+            offered_qos_profiles=parse_qos(offered_qos) if offered_qos else ())
+        return True
+
+    def write(self, topic, timestamp_ns, data):
+        """Append one serialized CDR message (exact wire bytes) of an added topic at ``timestamp_ns``."""
+        self._writer.write(self._connections[topic], timestamp_ns, data)
+
+    def message_counts(self):
+        """Messages written so far per topic."""
+        return {topic: self._writer.counts[conn.id] for topic, conn in self._connections.items()}
+
+    def close(self):
+        """Finalise the bag (MCAP summary, metadata.yaml); further calls do nothing."""
+        writer, self._writer = self._writer, None
+        if writer is not None:
+            writer.close()
+
+    def __enter__(self):
+        """Return the open writer."""
+        return self
+
+    def __exit__(self, *exc_info):
+        """Close the bag, also when the block raised, so what was written stays readable."""
+        self.close()
+        return False
+
+
+def read_messages_rosbags(path, typestore=None):
+    """Yield ``(topic, msgtype, timestamp_ns, message)`` of the bag at ``path``, decoded by rosbags.
+
+    ``typestore`` defaults to :func:`build_typestore`, which knows the installed custom interfaces.
+    """
+    if typestore is None:
+        typestore = build_typestore()
+    with Reader(path) as reader:
+        for connection, timestamp, rawdata in reader.messages():
+            yield connection.topic, connection.msgtype, timestamp, \
+                typestore.deserialize_cdr(rawdata, connection.msgtype)
+
+
+def read_messages_mcap(path):
+    """Yield ``(topic, msgtype, timestamp_ns, message)`` from the .mcap file(s) of the bag at ``path``.
+
+    Decoding uses only the schemas stored in the file (``mcap_ros2``), which checks that the bag is
+    self-describing. ``path`` may also be a single .mcap file.
+    """
+    path = Path(path)
+    files = [path] if path.is_file() else sorted(path.glob('*.mcap'))
+    if not files:
+        raise FileNotFoundError(f'no .mcap file in {path}')
+    for mcap_file in files:
+        with open(mcap_file, 'rb') as stream:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            for schema, channel, message, decoded in reader.iter_decoded_messages():
+                yield channel.topic, schema.name, message.log_time, decoded
+
+
+def topic_counts(path):
+    """Return ``{topic: message count}`` from the bag's metadata.yaml."""
+    with open(Path(path) / 'metadata.yaml', encoding='utf-8') as stream:
+        info = yaml.safe_load(stream)['rosbag2_bagfile_information']
+    counts = {}
+    for entry in info['topics_with_message_count']:
+        name = entry['topic_metadata']['name']
+        counts[name] = counts.get(name, 0) + entry['message_count']
+    return counts

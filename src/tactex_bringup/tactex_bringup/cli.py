@@ -1,0 +1,118 @@
+"""The ``tactex`` command line."""
+
+import argparse
+import math
+import sys
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports errors in one line and exits 2."""
+
+    def error(self, message):
+        print(f'tactex: error: {message}', file=sys.stderr)
+        sys.exit(EXIT_USAGE)
+
+
+def _positive(text):
+    value = float(text)
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
+    return value
+
+
+def _seed(text):
+    value = int(text)
+    if not 0 <= value < 2**31:
+        raise argparse.ArgumentTypeError(f'must be in [0, 2^31), got {text}')
+    return value
+
+
+def build_parser():
+    """The argument parser of every sub-command."""
+    parser = _Parser(prog='tactex', description='Tactile exploration with dynamic potential fields (ROS 2).')
+    commands = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
+    explore = commands.add_parser('explore', help='explore an object by touch and record a bag')
+    explore.add_argument('--object', default='receiver',
+                         help='receiver, box, cylinder, sphere, duck, or a path to an .obj/.stl (metres)')
+    explore.add_argument('--size', type=_positive, help='rescale so the largest extent is SIZE metres')
+    explore.add_argument('--sim-time', type=_positive, default=60.0, help='simulated exploration time [s]')
+    explore.add_argument('--seed', type=_seed, default=1)
+    explore.add_argument('--strategy', default='dpf', help='exploration strategy (dpf)')
+    explore.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
+    explore.add_argument('--summary', help='also write the summary JSON here')
+    explore.add_argument('--realtime', action='store_true', help='pace the simulation to the wall clock')
+    explore.add_argument('--namespace', default='/tactex', help='ROS namespace of the graph')
+    explore.add_argument('--params-file', help='node parameters (default config/tactex.yaml)')
+    explore.add_argument('--discovery', choices=('localhost', 'subnet'), default='localhost',
+                         help='DDS discovery range (default: this host only)')
+    explore.add_argument('--no-progress', action='store_true', help='do not draw the progress bar')
+    return parser
+
+
+def _explore(args, console):
+    from tactex_bringup import evaluation
+    from tactex_bringup.orchestrator import ExploreOptions, run_exploration
+    from tactex_common.conversions import cloud_from_msg
+
+    options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
+                             bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
+                             namespace=args.namespace, params_file=args.params_file,
+                             discovery_range=args.discovery.upper(), progress=not args.no_progress)
+    progress = Progress(TextColumn('[bold]exploring'), BarColumn(), TextColumn('{task.fields[status]}'),
+                        TimeElapsedColumn(), console=console, transient=True, disable=args.no_progress)
+    state = {'task': None, 'samples': None, 'scored': None, 'coverage': 0.0}
+
+    def on_progress(feedback, cloud):
+        if state['task'] is None:
+            state['task'] = progress.add_task('explore', total=options.sim_time, status='starting')
+        if cloud is not None and cloud is not state['scored']:
+            if state['samples'] is None:
+                from tactex_sim.objects import resolve_object
+                state['samples'] = evaluation.surface_samples(resolve_object(options.object, options.size).world_mesh())
+            state['coverage'] = evaluation.coverage(cloud_from_msg(cloud)[0], state['samples'], 0.005)
+            state['scored'] = cloud
+        sim_time = feedback.sim_time if feedback is not None else 0.0
+        contacts = cloud.width if cloud is not None else 0
+        progress.update(state['task'], completed=sim_time,
+                        status=f'sim {sim_time:5.1f}/{options.sim_time:.0f} s  contacts {contacts:5d}  '
+                               f'coverage@5mm {state["coverage"]:.2f}')
+
+    with progress:
+        summary = run_exploration(options, console, on_progress)
+    table = Table(title=f'tactex explore: {summary["object"]}, seed {summary["seed"]}', show_header=False)
+    for key in ('termination', 'sim_time_s', 'wall_time_s', 'real_time_factor', 'contacts', 'coverage_5mm',
+                'coverage_10mm', 'chamfer_contacts_to_surface_mm', 'bag'):
+        table.add_row(key, str(summary[key]))
+    console.print(table)
+    return 0
+
+
+def main(argv=None):
+    """Entry point of ``tactex``; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    console = Console(stderr=False)
+    from tactex_bringup.orchestrator import GraphError
+    from tactex_sim.objects import ObjectError
+    try:
+        if args.command == 'explore':
+            return _explore(args, console)
+    except (ObjectError, FileNotFoundError, FileExistsError) as error:
+        print(f'tactex: error: {error}', file=sys.stderr)
+        return EXIT_USAGE
+    except GraphError as error:
+        print(f'tactex: error: {error}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('tactex: interrupted; the graph was stopped and the bag finalised', file=sys.stderr)
+        return 130
+    return EXIT_USAGE
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,318 @@
+"""Runs one exploration: starts the graph, waits until it is ready, sends the Explore goal, shows progress,
+shuts everything down, and writes the summary.
+
+The orchestrator is also a small ROS node of the run (action client, progress subscriptions); it lives in
+the run's private ROS domain, so concurrent runs never see each other.
+"""
+
+from dataclasses import dataclass, field
+import datetime
+import json
+import os
+from pathlib import Path
+import shutil
+import tempfile
+import time
+
+import numpy as np
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+from sensor_msgs.msg import PointCloud2
+import yaml
+
+from tactex_bringup import bag_io, evaluation
+from tactex_bringup.processes import DomainLease, NodeProcess, ros_environment, stop_all
+from tactex_common.conversions import cloud_from_msg, ns_from_time
+from tactex_common.qos import LOCKSTEP
+from tactex_interfaces.action import Explore
+from tactex_interfaces.msg import ExplorationStatus
+from tactex_sim.hand_description import HOME_POSITIONS, default_urdf_path
+from tactex_sim.objects import resolve_object
+
+NODES = (  # (node name, module)
+    ('recorder', 'tactex_bringup.recorder_node'),
+    ('sim', 'tactex_sim.sim_node'),
+    ('tactile', 'tactex_sim.tactile_node'),
+    ('field', 'tactex_field.field_node'),
+    ('vmc', 'tactex_vmc.vmc_node'),
+)
+GRAPH_TOPICS = ('joint_states', 'raw_contacts', 'contacts', 'contact_cloud', 'rcp_states', 'rcp_targets',
+                'joint_commands', 'field_markers', 'exploration_status')
+
+
+class GraphError(RuntimeError):
+    """The graph could not start or a node died; the message names the node and why."""
+
+
+@dataclass
+class ExploreOptions:
+    """What `tactex explore` was asked to do."""
+
+    object: str = 'receiver'
+    size: float | None = None
+    sim_time: float = 60.0
+    seed: int = 1
+    bag: str | None = None
+    summary: str | None = None
+    realtime: bool = False
+    strategy: str = 'dpf'
+    namespace: str = '/tactex'
+    params_file: str | None = None
+    discovery_range: str = 'LOCALHOST'
+    startup_timeout: float = 60.0
+    progress: bool = True
+    extra: dict = field(default_factory=dict)   # extra node parameters: {node: {name: value}}
+
+
+def repository_root():
+    """The source checkout this package was installed from (editable install), or None."""
+    root = Path(__file__).resolve().parents[3]
+    return root if (root / 'config' / 'tactex.yaml').is_file() else None
+
+
+def default_params_file():
+    """config/tactex.yaml of the checkout, else the one installed with the package."""
+    root = repository_root()
+    if root is not None:
+        return root / 'config' / 'tactex.yaml'
+    from ament_index_python.packages import get_package_share_directory
+    return Path(get_package_share_directory('tactex_bringup')) / 'config' / 'tactex.yaml'
+
+
+def default_bag_path(object_name, seed):
+    """bags/<object>-seed<N>-<UTC time> under the checkout (or the working directory)."""
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y%m%d-%H%M%S')
+    base = (repository_root() or Path.cwd()) / 'bags'
+    return base / f'{object_name}-seed{seed}-{stamp}'
+
+
+def start_configuration(center, extents):
+    """Start posture: the relaxed hand posture with the wrist above the estimated box.
+
+    At zero wrist angles the fingers point down (−z) and the palm faces +x; the wrist is placed so the
+    fingertips hang 3 cm above the box top and the palm plane lies at the box's −x face.
+    """
+    positions = dict(HOME_POSITIONS)
+    positions['arm_x'] = float(center[0] - extents[0] / 2.0 - 0.015)
+    positions['arm_y'] = float(center[1])
+    positions['arm_z'] = float(center[2] + extents[2] / 2.0 + 0.22)
+    return positions
+
+
+def _run_parameters(options, scene, bag_path):
+    urdf = default_urdf_path()
+    center, orientation, extents = scene.bounding_box()
+    start = start_configuration(center, extents)
+    params = {
+        'sim': {'urdf_path': urdf, 'object_mesh': str(scene.mesh_path), 'object_scale': float(scene.scale),
+                'object_position': [float(v) for v in scene.position],
+                'object_orientation': [float(v) for v in scene.orientation],
+                'home_joint_names': list(start), 'home_joint_positions': list(start.values()),
+                'realtime': bool(options.realtime)},
+        'tactile': {'urdf_path': urdf, 'seed': int(options.seed)},
+        'field': {},
+        'vmc': {'urdf_path': urdf},
+        'recorder': {'bag_path': str(bag_path), 'use_sim_time': True},
+    }
+    for node, values in options.extra.items():
+        params.setdefault(node, {}).update(values)
+    return {f'/**/{node}': {'ros__parameters': values} for node, values in params.items()}
+
+
+class _Monitor:
+    """The orchestrator's ROS side: action client and the progress subscriptions."""
+
+    def __init__(self, context, namespace):
+        self.node = Node('orchestrator', namespace=namespace, context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.client = ActionClient(self.node, Explore, 'explore')
+        self.cloud = None
+        self.finished_stamp = None
+        self.feedback = None
+        self.node.create_subscription(PointCloud2, 'contact_cloud', self._on_cloud, LOCKSTEP)
+        self.node.create_subscription(ExplorationStatus, 'exploration_status', self._on_status, LOCKSTEP)
+
+    def _on_cloud(self, msg):
+        if self.cloud is None or ns_from_time(msg.header.stamp) >= ns_from_time(self.cloud.header.stamp):
+            self.cloud = msg
+
+    def _on_status(self, msg):
+        if msg.state == ExplorationStatus.FINISHED:
+            self.finished_stamp = ns_from_time(msg.header.stamp)
+
+    def cloud_complete(self):
+        """True once the cloud published after the exploration finished has arrived."""
+        return self.cloud is not None and self.finished_stamp is not None \
+            and ns_from_time(self.cloud.header.stamp) >= self.finished_stamp
+
+    def recorder_ready(self, namespace):
+        """True when the recorder subscribes to /clock and every topic of the graph."""
+        try:
+            subscribed = {name for name, _ in self.node.get_subscriber_names_and_types_by_node('recorder', namespace)}
+        except Exception:  # the recorder is not discovered yet  # noqa: BLE001
+            return False
+        wanted = {'/clock'} | {f'{namespace.rstrip("/")}/{t}' for t in GRAPH_TOPICS}
+        return wanted <= subscribed
+
+
+class Run:
+    """One exploration run and its resources; use as a context manager so everything is always released."""
+
+    def __init__(self, options, console):
+        self.options = options
+        self.console = console
+        self.scene = resolve_object(options.object, options.size)
+        self.bag_path = Path(options.bag) if options.bag else default_bag_path(self.scene.name, options.seed)
+        if self.bag_path.exists():
+            raise FileExistsError(f'bag directory already exists: {self.bag_path}')
+        params_file = Path(options.params_file) if options.params_file else default_params_file()
+        if not params_file.is_file():
+            raise FileNotFoundError(f'parameter file not found: {params_file}')
+        self.params_file = params_file
+        self.processes = []
+        self.lease = None
+        self.context = None
+        self.monitor = None
+        self.workdir = Path(tempfile.mkdtemp(prefix='tactex-run-'))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    # ---- lifecycle -----------------------------------------------------------------------------------------
+    def start(self):
+        """Start every node in the run's own domain and wait until the graph is ready."""
+        self.bag_path.parent.mkdir(parents=True, exist_ok=True)
+        self.lease = DomainLease()
+        env = ros_environment(self.lease.domain_id, self.options.discovery_range)
+        run_params = self.workdir / 'run_params.yaml'
+        run_params.write_text(yaml.safe_dump(_run_parameters(self.options, self.scene, self.bag_path.resolve())))
+        for name, module in NODES:
+            ros_args = ['-r', f'__ns:={self.options.namespace}', '-r', f'__node:={name}',
+                        '--params-file', str(self.params_file), '--params-file', str(run_params)]
+            self.processes.append(NodeProcess(name, module, ros_args, env, self.workdir / f'{name}.log'))
+        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')})
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=self.lease.domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)  # Ctrl-C stays a KeyboardInterrupt here
+        self.monitor = _Monitor(self.context, self.options.namespace)
+        deadline = time.monotonic() + self.options.startup_timeout
+        while not (self.monitor.client.server_is_ready() and self.monitor.recorder_ready(self.options.namespace)):
+            self.spin(0.1)
+            if time.monotonic() > deadline:
+                raise GraphError(f'the graph was not ready within {self.options.startup_timeout:.0f} s '
+                                 '(Explore server or recorder subscriptions missing)')
+
+    def spin(self, timeout):
+        """Process ROS callbacks for up to ``timeout`` s; raise GraphError if a node has died."""
+        self.monitor.executor.spin_once(timeout_sec=timeout)
+        for process in self.processes:
+            if not process.alive():
+                raise GraphError(f"node '{process.name}' exited with code {process.process.returncode}:\n"
+                                 f'{process.tail()}')
+
+    def wait(self, future, timeout=None):
+        """Spin until ``future`` is done."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while not future.done():
+            self.spin(0.05)
+            if deadline is not None and time.monotonic() > deadline:
+                raise GraphError('timed out waiting for the exploration server')
+        return future.result()
+
+    def explore(self, on_progress=None):
+        """Send the Explore goal and wait for its result; ``on_progress(feedback, cloud)`` is called as it goes."""
+        center, orientation, extents = self.scene.bounding_box()
+        goal = Explore.Goal(sim_time_budget=float(self.options.sim_time), strategy=self.options.strategy,
+                            seed=int(self.options.seed))
+        goal.object_pose_estimate.position.x, goal.object_pose_estimate.position.y, \
+            goal.object_pose_estimate.position.z = map(float, center)
+        q = goal.object_pose_estimate.orientation
+        q.x, q.y, q.z, q.w = map(float, orientation)
+        goal.object_size_estimate.x, goal.object_size_estimate.y, goal.object_size_estimate.z = map(float, extents)
+
+        def feedback(msg):
+            self.monitor.feedback = msg.feedback
+
+        handle = self.wait(self.monitor.client.send_goal_async(goal, feedback_callback=feedback), timeout=30.0)
+        if not handle.accepted:
+            raise GraphError('the field rejected the Explore goal')
+        started = time.monotonic()
+        result_future = handle.get_result_async()
+        while not result_future.done():
+            self.spin(0.05)
+            if on_progress:
+                on_progress(self.monitor.feedback, self.monitor.cloud)
+        wall = time.monotonic() - started
+        result = result_future.result().result
+        deadline = time.monotonic() + 10.0
+        while not self.monitor.cloud_complete() and time.monotonic() < deadline:
+            self.spin(0.05)
+        return result, wall
+
+    def close(self):
+        """Stop every process (the recorder finalises its bag), release the domain, keep the logs in the bag."""
+        codes = stop_all(self.processes) if self.processes else {}
+        self.processes = []
+        if self.monitor is not None:
+            self.monitor.executor.shutdown()
+            self.monitor.node.destroy_node()
+            self.monitor = None
+        if self.context is not None:
+            rclpy.try_shutdown(context=self.context)
+            self.context = None
+        if self.lease is not None:
+            self.lease.release()
+            self.lease = None
+        if self.bag_path.is_dir():
+            shutil.copytree(self.workdir, self.bag_path / 'logs', dirs_exist_ok=True)
+        shutil.rmtree(self.workdir, ignore_errors=True)
+        return codes
+
+
+def summarize(run, result, wall_time, total_wall_time):
+    """The run summary (see README); metrics from the final contact cloud against the true mesh."""
+    options, scene = run.options, run.scene
+    points = cloud_from_msg(run.monitor.cloud)[0] if run.monitor.cloud is not None else np.zeros((0, 3))
+    metrics = evaluation.summarize_metrics(points, scene)
+    summary = {
+        'object': scene.name, 'strategy': options.strategy, 'seed': options.seed,
+        'sim_time_s': round(float(result.sim_time), 6), 'wall_time_s': round(wall_time, 3),
+        'total_wall_time_s': round(total_wall_time, 3),
+        'real_time_factor': round(float(result.sim_time) / wall_time, 3) if wall_time > 0 else None,
+        'termination': result.termination, 'steps': int(result.steps), 'contacts': int(len(points)),
+        'contact_readings': int(result.contact_readings),
+        'attractive_sources_left': int(result.attractive_sources_left),
+        'repulsive_sources': int(result.repulsive_sources),
+        'reconfigurations': {'small': int(result.small_reconfigurations), 'large': int(result.large_reconfigurations)},
+        **{k: (round(float(v), 6) if v == v else None) for k, v in metrics.items()},
+        'object_mesh': str(scene.mesh_path), 'object_scale': float(scene.scale),
+        'object_pose': {'position': [float(v) for v in scene.position],
+                        'orientation_xyzw': [float(v) for v in scene.orientation]},
+    }
+    return summary
+
+
+def run_exploration(options, console, progress=None):
+    """Run one exploration end to end and return its summary (also written to the bag and --summary)."""
+    began = time.monotonic()
+    with Run(options, console) as run:
+        run.start()
+        result, wall = run.explore(progress)
+        summary_partial = summarize(run, result, wall, 0.0)
+    summary = dict(summary_partial)
+    summary['total_wall_time_s'] = round(time.monotonic() - began, 3)
+    summary['bag'] = str(run.bag_path)
+    summary['topics'] = bag_io.topic_counts(run.bag_path)
+    text = json.dumps(summary, indent=2)
+    (run.bag_path / 'summary.json').write_text(text + '\n')
+    if options.summary:
+        Path(options.summary).write_text(text + '\n')
+    return summary

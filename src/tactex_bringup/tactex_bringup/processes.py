@@ -1,0 +1,106 @@
+"""Child processes of a graph run and the ROS domain they share (pure: no rclpy).
+
+Every node runs in its own process, started as ``python -m <module> --ros-args ...`` with the run's
+environment. Children ask the kernel to SIGTERM them when the orchestrator dies (PR_SET_PDEATHSIG), so no
+process of the graph outlives the CLI even when the CLI is killed.
+"""
+
+import ctypes
+import fcntl
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent():
+    ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+class DomainLease:
+    """An exclusive ROS_DOMAIN_ID for one run, held by an flock until released (concurrent runs never share)."""
+
+    def __init__(self, first=11, last=101, lock_dir=None):
+        self._dir = Path(lock_dir or Path(tempfile.gettempdir()) / 'tactex-domains')
+        self._dir.mkdir(parents=True, exist_ok=True)
+        self._file = None
+        self.domain_id = None
+        for domain_id in range(first, last + 1):
+            handle = open(self._dir / f'{domain_id}.lock', 'w')
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.close()
+                continue
+            self._file, self.domain_id = handle, domain_id
+            return
+        raise RuntimeError(f'no free ROS_DOMAIN_ID in {first}..{last}')
+
+    def release(self):
+        """Give the domain back."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+
+def ros_environment(domain_id, discovery_range='LOCALHOST'):
+    """Environment of the run's processes: its domain, discovery kept on this host by default."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    prefixes = [p for p in env.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    if sys.prefix not in prefixes:
+        env['AMENT_PREFIX_PATH'] = os.pathsep.join([sys.prefix] + prefixes)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+class NodeProcess:
+    """One node of the graph in its own process, its output in a log file."""
+
+    def __init__(self, name, module, ros_args, env, log_path):
+        self.name = name
+        self.log_path = Path(log_path)
+        self._log = open(self.log_path, 'wb')
+        self.process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', *ros_args], env=env,
+                                        stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                        preexec_fn=_die_with_parent)
+
+    def alive(self):
+        """True while the process runs."""
+        return self.process.poll() is None
+
+    def tail(self, lines=8):
+        """The last lines of the node's log."""
+        self._log.flush()
+        text = self.log_path.read_text(errors='replace').splitlines()
+        return '\n'.join(text[-lines:])
+
+    def interrupt(self):
+        """Ask the node to shut down (SIGINT, like Ctrl-C)."""
+        if self.alive():
+            self.process.send_signal(signal.SIGINT)
+
+    def finish(self, deadline):
+        """Wait until ``deadline`` (monotonic) for the exit, then kill; return the exit code."""
+        try:
+            self.process.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+        self._log.close()
+        return self.process.returncode
+
+
+def stop_all(processes, grace=10.0):
+    """Interrupt every process at once, then wait up to ``grace`` seconds; return {name: exit code}."""
+    for process in processes:
+        process.interrupt()
+    deadline = time.monotonic() + grace
+    return {process.name: process.finish(deadline) for process in processes}

@@ -1,0 +1,144 @@
+"""Bag recorder node: subscribes to every selected topic as it appears and writes the raw CDR to an MCAP bag."""
+
+import importlib
+import time
+from functools import partial
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from tactex_bringup.bag_io import BagWriter, topic_selected
+from tactex_common.node_main import run_node
+from tactex_common.parameters import declare
+
+DEPTH = 1000
+
+
+def _message_class(msgtype):
+    """Import the Python class of ``pkg/msg/Name``; None when it is not installed."""
+    package, _, name = msgtype.rpartition('/')
+    try:
+        return getattr(importlib.import_module(package.replace('/', '.')), name)
+    except (ImportError, AttributeError, ValueError):
+        return None
+
+
+def _subscription_qos(publishers):
+    """QoS that matches every publisher: reliable unless all are best effort, transient local if all are."""
+    best_effort = all(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in publishers)
+    latched = all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publishers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
+        reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def _offered_qos(publishers):
+    """The publishers' QoS profiles in rosbag2's offered_qos_profiles form (rmw enum values)."""
+    def span(duration):
+        sec, nsec = divmod(duration.nanoseconds, 10**9)
+        return {'sec': sec, 'nsec': nsec}
+    return [{'history': q.history.value, 'depth': q.depth, 'reliability': q.reliability.value,
+             'durability': q.durability.value, 'deadline': span(q.deadline), 'lifespan': span(q.lifespan),
+             'liveliness': q.liveliness.value, 'liveliness_lease_duration': span(q.liveliness_lease_duration),
+             'avoid_ros_namespace_conventions': q.avoid_ros_namespace_conventions}
+            for q in (p.qos_profile for p in publishers)]
+
+
+class Recorder(Node):
+    """Records the selected topics of the graph into a new bag until shutdown."""
+
+    def __init__(self):
+        super().__init__('recorder')
+        self._bag = None
+        bag_path = declare(self, 'bag_path', '', 'Bag directory to create; must not exist yet')
+        period = declare(self, 'discovery_period', 0.1, 'Topic discovery period, wall clock [s]',
+                         minimum=0.01, maximum=60.0)
+        self._include_hidden = declare(self, 'include_hidden_topics', False,
+                                       'Also record hidden topics (a name token starting with _)')
+        self._prefixes = declare(self, 'topic_prefixes', ['/'],
+                                 "Record topics under any of these absolute namespaces; '/' records all")
+        if not bag_path:
+            raise ValueError("parameter 'bag_path' is required")
+        if not self._prefixes or any(not prefix.startswith('/') for prefix in self._prefixes):
+            raise ValueError(f"parameter 'topic_prefixes' = {self._prefixes!r}: each must start with '/'")
+        self._subscriptions_by_topic = {}
+        self._skipped = set()
+        try:
+            self._bag = BagWriter(bag_path)
+        except FileExistsError as error:
+            raise ValueError(f"parameter 'bag_path': {error}") from None
+        # Steady clock: with use_sim_time a ROS-time timer would only fire when /clock ticks.
+        self.create_timer(period, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f'recording into {bag_path}')
+
+    def _discover(self):
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subscriptions_by_topic or topic in self._skipped \
+                    or not topic_selected(topic, self._prefixes, self._include_hidden):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # subscribe once a publisher exists, so its QoS can be matched
+            self._start_recording(topic, types, publishers)
+
+    def _start_recording(self, topic, types, publishers):
+        msgtype = types[0]
+        msg_class = _message_class(msgtype)
+        if len(types) > 1 or msg_class is None \
+                or not self._bag.add_topic(topic, msgtype, _offered_qos(publishers)):
+            self._skipped.add(topic)
+            reason = f'it has several types {types}' if len(types) > 1 else f'type {msgtype} is unknown'
+            self.get_logger().warning(f'not recording {topic}: {reason}')
+            return
+        qos = _subscription_qos(publishers)
+        self._subscriptions_by_topic[topic] = self.create_subscription(
+            msg_class, topic, partial(self._on_message, topic), qos, raw=True)
+        self.get_logger().info(f'recording {topic} [{msgtype}] {qos.reliability.name.lower()} '
+                               f'{qos.durability.name.lower()}')
+
+    def _on_message(self, topic, data):
+        # Sim time once /clock runs; before the first /clock message now() is 0.
+        stamp = self.get_clock().now().nanoseconds or time.time_ns()
+        self._bag.write(topic, stamp, data)
+
+    def destroy_node(self):
+        """Finalise the bag (summary, metadata.yaml), then destroy the node."""
+        summary = None
+        if self._bag is not None:
+            try:
+                drained = self._drain()
+            finally:
+                counts = self._bag.message_counts()
+                self._bag.close()
+            summary = (f'closed {self._bag.path}: {sum(counts.values())} messages on {len(counts)} topics '
+                       f'({drained} taken from the queues at shutdown)')
+            self._bag = None
+        super().destroy_node()
+        # Logged after destruction, when the node's /rosout publisher is gone: after a signal its
+        # context is shut down and publishing the log to /rosout would fail.
+        if summary:
+            self.get_logger().info(summary)
+
+    def _drain(self):
+        """Write the messages received but not yet taken by the executor; return how many.
+
+        On SIGINT/SIGTERM the executor stops at its next wait and would drop them.
+        """
+        drained = 0
+        for topic, subscription in self._subscriptions_by_topic.items():
+            with subscription.handle:
+                while (taken := subscription.handle.take_message(subscription.msg_type, True)) is not None:
+                    self._on_message(topic, taken[0])
+                    drained += 1
+        return drained
+
+
+def main(args=None):
+    """Run the recorder until shutdown (SIGINT or SIGTERM), then close the bag."""
+    run_node(Recorder, args)
+
+
+if __name__ == '__main__':
+    main()

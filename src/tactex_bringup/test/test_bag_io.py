@@ -1,0 +1,119 @@
+"""Bag writing and reading without a ROS graph: std and tactex types, both readers, stored definitions."""
+
+from collections import Counter
+
+import pytest
+from mcap.reader import make_reader
+
+from tactex_bringup.bag_io import (BagWriter, build_typestore, read_messages_mcap, read_messages_rosbags,
+                                   topic_counts, topic_selected)
+
+STRING = 'std_msgs/msg/String'
+CONTACTS = 'tactex_interfaces/msg/TactileContactArray'
+N = 25
+
+
+@pytest.fixture(scope='module')
+def typestore():
+    return build_typestore()
+
+
+def contacts_message(typestore, step):
+    """A TactileContactArray with two sensors, stamped ``step`` ms."""
+    types = typestore.types
+    header = types['std_msgs/msg/Header'](
+        stamp=types['builtin_interfaces/msg/Time'](sec=0, nanosec=step * 1_000_000), frame_id='world')
+    contacts = [types['tactex_interfaces/msg/TactileContact'](
+        sensor=f'link_{i}', sensor_id=i, in_contact=bool(i), position=types['geometry_msgs/msg/Point'](
+            x=0.1 * step, y=0.0, z=float(i)), normal=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=1.0),
+        force=0.5 * step) for i in range(2)]
+    return types[CONTACTS](header=header, contacts=contacts)
+
+
+@pytest.fixture
+def bag(tmp_path, typestore):
+    path = tmp_path / 'bag'
+    with BagWriter(path, typestore) as writer:
+        assert writer.add_topic('/t/chat', STRING)
+        assert writer.add_topic('/t/contacts', CONTACTS)
+        for step in range(N):
+            stamp = 1_000_000_000 + step * 1_000_000
+            writer.write('/t/chat', stamp, typestore.serialize_cdr(typestore.types[STRING](data=f'm{step}'), STRING))
+            writer.write('/t/contacts', stamp, typestore.serialize_cdr(contacts_message(typestore, step), CONTACTS))
+    return path
+
+
+def test_both_readers_read_everything_back(bag, typestore):
+    assert topic_counts(bag) == {'/t/chat': N, '/t/contacts': N}
+    for messages in (list(read_messages_rosbags(bag, typestore)), list(read_messages_mcap(bag))):
+        assert Counter(topic for topic, *_ in messages) == {'/t/chat': N, '/t/contacts': N}
+        chat = [msg.data for topic, _, _, msg in messages if topic == '/t/chat']
+        assert chat == [f'm{step}' for step in range(N)]
+        last_topic, msgtype, stamp, last = messages[-1]
+        assert (last_topic, msgtype, stamp) == ('/t/contacts', CONTACTS, 1_000_000_000 + (N - 1) * 1_000_000)
+        assert [c.sensor for c in last.contacts] == ['link_0', 'link_1']
+        assert last.contacts[1].position.z == 1.0 and last.contacts[1].force == 0.5 * (N - 1)
+        assert last.header.stamp.nanosec == (N - 1) * 1_000_000
+
+
+def test_mcap_holds_full_custom_definitions_and_zstd_chunks(bag):
+    with open(bag / 'bag.mcap', 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    schemas = {schema.name: schema for schema in summary.schemas.values()}
+    schema = schemas[CONTACTS]
+    assert schema.encoding == 'ros2msg'
+    text = schema.data.decode()
+    assert 'TactileContact[] contacts' in text
+    # rosbag2's ros2msg form names the embedded dependencies without '/msg/'.
+    for dependency in ('tactex_interfaces/TactileContact', 'geometry_msgs/Point', 'std_msgs/Header'):
+        assert f'MSG: {dependency}\n' in text
+    assert {index.compression for index in summary.chunk_indexes} == {'zstd'}
+
+
+def test_unknown_type_is_skipped_and_close_is_idempotent(tmp_path, typestore):
+    writer = BagWriter(tmp_path / 'bag', typestore)
+    assert not writer.add_topic('/t/x', 'no_such_msgs/msg/Thing')
+    assert writer.add_topic('/t/chat', STRING, [{
+        'history': 1, 'depth': 10, 'reliability': 1, 'durability': 1, 'deadline': {'sec': 0, 'nsec': 0},
+        'lifespan': {'sec': 0, 'nsec': 0}, 'liveliness': 1, 'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
+        'avoid_ros_namespace_conventions': False}])
+    writer.close()
+    writer.close()
+    assert topic_counts(tmp_path / 'bag') == {'/t/chat': 0}
+    assert 'durability: transient_local' in (tmp_path / 'bag' / 'metadata.yaml').read_text()
+
+
+def test_existing_bag_is_not_overwritten(bag, typestore):
+    with pytest.raises(FileExistsError):
+        BagWriter(bag, typestore)
+
+
+def test_typestore_registers_msg_files_of_ament_prefixes(tmp_path):
+    msg_dir = tmp_path / 'share' / 'demo_msgs' / 'msg'
+    msg_dir.mkdir(parents=True)
+    (msg_dir / 'Pair.msg').write_text('Item first\nItem second\n')
+    (msg_dir / 'Item.msg').write_text('string name\nfloat64 value\n')
+    (msg_dir / 'Broken.msg').write_text('int32[ x\n')
+    (msg_dir / 'Dangling.msg').write_text('Missing thing\n')
+    typestore = build_typestore([str(tmp_path)])
+    assert {'demo_msgs/msg/Pair', 'demo_msgs/msg/Item'} <= typestore.fielddefs.keys()
+    assert 'demo_msgs/msg/Broken' not in typestore.fielddefs
+    assert 'std_msgs/msg/String' in typestore.fielddefs
+    with BagWriter(tmp_path / 'bag', typestore) as writer:
+        assert writer.add_topic('/pair', 'demo_msgs/msg/Pair')
+        assert not writer.add_topic('/broken', 'demo_msgs/msg/Broken')
+        assert not writer.add_topic('/dangling', 'demo_msgs/msg/Dangling')
+    assert topic_counts(tmp_path / 'bag') == {'/pair': 0}
+
+
+@pytest.mark.parametrize('topic, prefixes, hidden, expected', [
+    ('/clock', ['/'], False, True),
+    ('/t/chat', ['/t'], False, True),
+    ('/t', ['/t/'], False, True),
+    ('/tf', ['/t'], False, False),
+    ('/t/_action/status', ['/'], False, False),
+    ('/t/_action/status', ['/'], True, True),
+    ('/other/x', ['/t', '/u'], False, False),
+])
+def test_topic_selection(topic, prefixes, hidden, expected):
+    assert topic_selected(topic, prefixes, hidden) is expected

@@ -1,0 +1,147 @@
+"""The recorder as a process: it records what this test publishes and leaves a readable bag on SIGINT/SIGTERM."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+
+import pytest
+import rclpy
+from builtin_interfaces.msg import Time
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags, topic_counts
+from tactex_interfaces.msg import TactileContact, TactileContactArray
+
+N = 50
+NS = '/t'
+ROS_ENV = {'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '77'), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+           'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
+
+
+@pytest.fixture(scope='module')
+def node():
+    with pytest.MonkeyPatch.context() as patch:
+        for name, value in ROS_ENV.items():
+            patch.setenv(name, value)
+        # No rclpy signal handlers in the test process, so Ctrl-C and SIGTERM still reach pytest.
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        test_node = rclpy.create_node('recorder_test', namespace=NS)
+        yield test_node
+        test_node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def start_recorder(*args):
+    return subprocess.Popen([sys.executable, '-m', 'tactex_bringup.recorder_node', '--ros-args', *args,
+                             '-r', f'__ns:={NS}'], env={**os.environ, **ROS_ENV},
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def wait_for(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'timed out waiting for {what}'
+        time.sleep(0.05)
+
+
+def stop(recorder, sig):
+    recorder.send_signal(sig)
+    try:
+        output, _ = recorder.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        recorder.kill()
+        output, _ = recorder.communicate()
+        pytest.fail(f'recorder did not exit on {sig.name}:\n{output}')
+    return output
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['sigint', 'sigterm'])
+def test_recorder_finalises_bag_on_signal(node, tmp_path, sig):
+    bag = tmp_path / 'bag'
+    latched_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    # Published before the recorder exists: only a transient-local subscription gets it.
+    latched = node.create_publisher(String, f'{NS}/latched', latched_qos)
+    latched.publish(String(data='latched'))
+    chat = node.create_publisher(String, f'{NS}/chat', 1000)
+    contacts = node.create_publisher(TactileContactArray, f'{NS}/contacts', 1000)
+    recorder = start_recorder('-p', f'bag_path:={bag}', '-p', f'topic_prefixes:=[{NS}]')
+    try:
+        wait_for(lambda: all(p.get_subscription_count() > 0 for p in (latched, chat, contacts)), 30,
+                 'the recorder to subscribe')
+        for i in range(N):
+            chat.publish(String(data=f'm{i}'))
+            contacts.publish(TactileContactArray(contacts=[TactileContact(sensor='tip', sensor_id=i, force=0.1 * i)]))
+        # Acknowledged means in the recorder's queues; it writes whatever is queued when signalled.
+        assert chat.wait_for_all_acked(Duration(seconds=10))
+        assert contacts.wait_for_all_acked(Duration(seconds=10))
+        output = stop(recorder, sig)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.wait()
+        for publisher in (latched, chat, contacts):
+            node.destroy_publisher(publisher)
+    assert recorder.returncode == 0, output
+    assert f'recording {NS}/contacts [tactex_interfaces/msg/TactileContactArray]' in output
+
+    expected = {f'{NS}/chat': N, f'{NS}/contacts': N, f'{NS}/latched': 1}
+    assert {topic: count for topic, count in topic_counts(bag).items() if topic in expected} == expected
+    for messages in (list(read_messages_rosbags(bag)), list(read_messages_mcap(bag))):
+        assert {topic: count for topic, count in Counter(m[0] for m in messages).items()
+                if topic in expected} == expected
+        assert [m[3].data for m in messages if m[0] == f'{NS}/chat'] == [f'm{i}' for i in range(N)]
+        assert [m[3].contacts[0].sensor_id for m in messages if m[0] == f'{NS}/contacts'] == list(range(N))
+        assert all(m[2] > 0 for m in messages)
+
+
+@pytest.mark.timeout(60)
+def test_recorder_refuses_existing_bag(tmp_path):
+    recorder = start_recorder('-p', f'bag_path:={tmp_path}')
+    output, _ = recorder.communicate(timeout=30)
+    assert recorder.returncode == 2
+    assert 'bag_path' in output and 'exists already' in output
+
+
+@pytest.mark.timeout(60)
+def test_recorder_stamps_with_sim_time(node, tmp_path):
+    bag = tmp_path / 'bag'
+    clock = node.create_publisher(Clock, '/clock', 10)
+    recorder = start_recorder('-p', f'bag_path:={bag}', '-p', f'topic_prefixes:=[{NS}]', '-p', 'use_sim_time:=true')
+    chat = None
+    try:
+        wait_for(lambda: clock.get_subscription_count() > 0, 30, "the recorder's /clock subscription")
+
+        def ticking(condition):
+            # The time source's /clock subscription is best effort and may miss a message: keep publishing.
+            def check():
+                clock.publish(Clock(clock=Time(sec=5, nanosec=250)))
+                return condition()
+            return check
+        settled = time.monotonic() + 0.5
+        wait_for(ticking(lambda: time.monotonic() > settled), 5, 'the recorder to take /clock')
+        # The chat publisher appears only now, so the recorder has sim time before it subscribes to chat.
+        chat = node.create_publisher(String, f'{NS}/chat', 1000)
+        wait_for(ticking(lambda: chat.get_subscription_count() > 0), 30, 'the recorder to subscribe')
+        for i in range(N):
+            chat.publish(String(data=f'm{i}'))
+        assert chat.wait_for_all_acked(Duration(seconds=10))
+        output = stop(recorder, signal.SIGINT)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.wait()
+        for publisher in (clock, chat):
+            if publisher is not None:
+                node.destroy_publisher(publisher)
+    assert recorder.returncode == 0, output
+    stamps = [stamp for topic, _, stamp, _ in read_messages_rosbags(bag) if topic == f'{NS}/chat']
+    assert stamps == [5_000_000_250] * N

@@ -1,0 +1,97 @@
+"""Conversions between numpy arrays and tactex / standard messages, shared by every node.
+
+The oriented point set travels as ``sensor_msgs/PointCloud2`` with the fields
+x, y, z, normal_x, normal_y, normal_z (float32), stamp (float64, sim time of the reading [s]) and
+sensor_id (uint32, index of the sensor link in the hand description).
+"""
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Vector3
+from sensor_msgs.msg import PointCloud2, PointField
+
+CLOUD_DTYPE = np.dtype([
+    ('x', '<f4'), ('y', '<f4'), ('z', '<f4'),
+    ('normal_x', '<f4'), ('normal_y', '<f4'), ('normal_z', '<f4'),
+    ('stamp', '<f8'), ('sensor_id', '<u4'),
+])
+_POINT_FIELD_TYPES = {np.dtype('<f4'): PointField.FLOAT32, np.dtype('<f8'): PointField.FLOAT64,
+                      np.dtype('<u4'): PointField.UINT32}
+_NUMPY_TYPES = {PointField.FLOAT32: '<f4', PointField.FLOAT64: '<f8', PointField.UINT32: '<u4',
+                PointField.INT32: '<i4', PointField.UINT16: '<u2', PointField.INT16: '<i2',
+                PointField.UINT8: 'u1', PointField.INT8: 'i1'}
+
+
+def time_from_ns(nanoseconds):
+    """builtin_interfaces/Time from integer nanoseconds."""
+    return Time(sec=int(nanoseconds // 1_000_000_000), nanosec=int(nanoseconds % 1_000_000_000))
+
+
+def ns_from_time(stamp):
+    """Integer nanoseconds of a builtin_interfaces/Time."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def point(xyz):
+    """geometry_msgs/Point from three numbers."""
+    return Point(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
+
+
+def vector3(xyz):
+    """geometry_msgs/Vector3 from three numbers."""
+    return Vector3(x=float(xyz[0]), y=float(xyz[1]), z=float(xyz[2]))
+
+
+def xyz(msg):
+    """numpy (3,) from a Point or Vector3."""
+    return np.array([msg.x, msg.y, msg.z], dtype=float)
+
+
+def cloud_to_msg(points, normals, stamps, sensor_ids, header):
+    """Pack an oriented point set (N×3 points and normals, N stamps [s], N sensor ids) into a PointCloud2."""
+    count = len(points)
+    data = np.zeros(count, dtype=CLOUD_DTYPE)
+    if count:
+        data['x'], data['y'], data['z'] = np.asarray(points, dtype=float).T
+        data['normal_x'], data['normal_y'], data['normal_z'] = np.asarray(normals, dtype=float).T
+        data['stamp'] = stamps
+        data['sensor_id'] = sensor_ids
+    fields = [PointField(name=name, offset=CLOUD_DTYPE.fields[name][1],
+                         datatype=_POINT_FIELD_TYPES[CLOUD_DTYPE.fields[name][0]], count=1)
+              for name in CLOUD_DTYPE.names]
+    return PointCloud2(header=header, height=1, width=count, fields=fields, is_bigendian=False,
+                       point_step=CLOUD_DTYPE.itemsize, row_step=CLOUD_DTYPE.itemsize * count,
+                       data=data.tobytes(), is_dense=True)
+
+
+def cloud_from_msg(msg):
+    """Unpack a PointCloud2 with at least x, y, z, normal_x, normal_y, normal_z.
+
+    Returns (points N×3, normals N×3, stamps N, sensor_ids N); stamps and sensor ids are zero when the
+    cloud lacks them. Raises ValueError for a cloud that is malformed or lacks the oriented fields.
+    """
+    if msg.is_bigendian:
+        raise ValueError('big-endian point clouds are not supported')
+    count = int(msg.width) * int(msg.height)
+    if count * msg.point_step > len(msg.data) or (count and msg.point_step == 0):
+        raise ValueError(f'point cloud data holds {len(msg.data)} bytes, fewer than {count} points '
+                         f'of {msg.point_step} bytes')
+    fields = {}
+    for field in msg.fields:
+        if field.datatype not in _NUMPY_TYPES or field.count != 1:
+            continue
+        fields[field.name] = (np.dtype(_NUMPY_TYPES[field.datatype]), field.offset)
+    missing = [name for name in ('x', 'y', 'z', 'normal_x', 'normal_y', 'normal_z') if name not in fields]
+    if missing:
+        raise ValueError(f'point cloud lacks the fields {", ".join(missing)}')
+    for name, (dtype, offset) in fields.items():
+        if offset + dtype.itemsize > msg.point_step:
+            raise ValueError(f"point cloud field '{name}' lies outside the point step")
+    layout = np.dtype({'names': list(fields), 'formats': [f[0] for f in fields.values()],
+                       'offsets': [f[1] for f in fields.values()], 'itemsize': msg.point_step})
+    raw = np.frombuffer(bytes(msg.data[:count * msg.point_step]), dtype=layout, count=count)
+    points = np.stack([raw['x'], raw['y'], raw['z']], axis=1).astype(float)
+    normals = np.stack([raw['normal_x'], raw['normal_y'], raw['normal_z']], axis=1).astype(float)
+    stamps = raw['stamp'].astype(float) if 'stamp' in fields else np.zeros(count)
+    sensor_ids = raw['sensor_id'].astype(int) if 'sensor_id' in fields else np.zeros(count, dtype=int)
+    return points, normals, stamps, sensor_ids

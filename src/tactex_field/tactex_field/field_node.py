@@ -1,0 +1,221 @@
+"""ROS 2 shell of the dynamic potential field: the Explore action server and the per-step RCP targets.
+
+Event-driven: when rcp_states and contacts of the same step have both arrived and an exploration is
+running, the field is updated and rcp_targets for that step is published. No targets, no next step: the
+lockstep loop idles between goals and stops exactly at the end of the budget.
+"""
+
+from dataclasses import fields
+
+import numpy as np
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.node import Node
+from rclpy.task import Future
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from tactex_common.conversions import ns_from_time, point, time_from_ns, vector3, xyz
+from tactex_common.node_main import run_node
+from tactex_common.parameters import declare
+from tactex_common.qos import LOCKSTEP
+from tactex_field.exploration import EstimateNoise, Exploration, validate_goal
+from tactex_field.potential_field import FieldConfig, ObjectEstimate
+from tactex_interfaces.action import Explore
+from tactex_interfaces.msg import (ExplorationStatus, RcpStateArray, RcpTarget, RcpTargetArray,
+                                   TactileContactArray)
+
+FIELD_DESCRIPTIONS = {
+    'grid_spacing': 'Spacing of the initial attractive grid [m].',
+    'grid_margin': 'Growth of the estimated box the grid fills [m].',
+    'gain': 'k_v of v = -k_v grad Phi [m^3/s].',
+    'max_speed': 'Speed limit of every RCP [m/s].',
+    'attractive_charge': 'Charge of attractive sources.',
+    'repulsive_charge': 'Charge of repulsive (contact) sources.',
+    'softening': 'Softening length eps of the 1/r potential [m].',
+    'deletion_radius': 'An attractive source an RCP passes this close to without contact is deleted [m].',
+    'explored_radius': 'An attractive source this close to a contact is deleted [m].',
+    'repulsive_spacing': 'No repulsive source is inserted this close to another [m].',
+}
+
+
+class FieldNode(Node):
+    """Serves Explore and closes the loop rcp_states + contacts -> rcp_targets."""
+
+    def __init__(self):
+        super().__init__('field', start_parameter_services=False)
+        defaults = FieldConfig()
+        self._config = FieldConfig(**{
+            f.name: declare(self, f.name, getattr(defaults, f.name), FIELD_DESCRIPTIONS[f.name],
+                            minimum=0.0, maximum=1e3) for f in fields(FieldConfig)})
+        if self._config.grid_spacing <= 0.0 or self._config.softening <= 0.0:
+            raise ValueError("parameters 'grid_spacing' and 'softening' must be > 0")
+        self._noise = EstimateNoise(
+            position=declare(self, 'estimate_position_noise', 0.01, 'Noise added to the estimated position [m].',
+                             minimum=0.0, maximum=1.0),
+            orientation=declare(self, 'estimate_orientation_noise', 0.05,
+                                'Noise added to the estimated orientation [rad].', minimum=0.0, maximum=3.2),
+            size=declare(self, 'estimate_size_noise', 0.1, 'Relative noise added to the estimated size.',
+                         minimum=0.0, maximum=0.5))
+        self._rcp_names = declare(self, 'rcp_names', ['thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor',
+                                                      'ring_tip_sensor', 'little_tip_sensor', 'palm_sensor'],
+                                  'RCPs the field drives; an RCP is in contact when the sensor of the same name is.')
+        self._default_strategy = declare(self, 'default_strategy', 'dpf', 'Strategy of goals that name none.')
+        self._feedback_every = declare(self, 'feedback_every', 5, 'Control steps between action feedback.',
+                                       minimum=1, maximum=100000)
+        self._status_every = declare(self, 'status_every', 5, 'Control steps between exploration_status messages '
+                                     '(the final FINISHED status is always sent).', minimum=1, maximum=100000)
+        self._markers_every = declare(self, 'markers_every', 25, 'Control steps between field_markers.',
+                                      minimum=1, maximum=100000)
+        self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
+
+        self._states = {}
+        self._contacts = {}
+        self._run = None
+        self._goal = None
+        self._done = None
+        self._targets_pub = self.create_publisher(RcpTargetArray, 'rcp_targets', LOCKSTEP)
+        self._status_pub = self.create_publisher(ExplorationStatus, 'exploration_status', LOCKSTEP)
+        self._markers_pub = self.create_publisher(MarkerArray, 'field_markers', LOCKSTEP)
+        self.create_subscription(RcpStateArray, 'rcp_states', self._on_states, LOCKSTEP)
+        self.create_subscription(TactileContactArray, 'contacts', self._on_contacts, LOCKSTEP)
+        self._server = ActionServer(self, Explore, 'explore', execute_callback=self._execute,
+                                    goal_callback=lambda _: GoalResponse.ACCEPT,
+                                    cancel_callback=lambda _: CancelResponse.ACCEPT)
+
+    # ---- lockstep inputs -------------------------------------------------------------------------------
+    def _on_states(self, msg):
+        self._states[ns_from_time(msg.header.stamp)] = msg
+        self._advance()
+
+    def _on_contacts(self, msg):
+        self._contacts[ns_from_time(msg.header.stamp)] = msg
+        self._advance()
+
+    def _advance(self):
+        """Process the newest step whose states and contacts have both arrived, if a run is active."""
+        complete = sorted(set(self._states) & set(self._contacts))
+        if not complete:
+            return
+        stamp_ns = complete[-1]
+        for stale in [s for s in self._states if s < stamp_ns]:
+            del self._states[stale]
+        for stale in [s for s in self._contacts if s < stamp_ns]:
+            del self._contacts[stale]
+        if self._run is None:
+            return
+        if self._step(stamp_ns, self._states[stamp_ns], self._contacts[stamp_ns]):
+            del self._states[stamp_ns], self._contacts[stamp_ns]
+
+    def _step(self, stamp_ns, states, contacts):
+        """Answer one step with targets and return True, or finish the run and keep the step for the next goal."""
+        run = self._run
+        if self._goal.is_cancel_requested:
+            return self._finish('canceled', stamp_ns)
+        reason = run.termination(stamp_ns)
+        if reason:
+            return self._finish(reason, stamp_ns)
+        by_name = {rcp.name: rcp for rcp in states.rcps}
+        missing = [n for n in self._rcp_names if n not in by_name]
+        if missing:
+            self.get_logger().error(f'rcp_states lacks the RCPs {missing}; stopping the exploration')
+            return self._finish('aborted', stamp_ns, f'rcp_states lacks {missing}')
+        positions = np.array([xyz(by_name[n].position) for n in self._rcp_names])
+        touching = {c.sensor: c for c in contacts.contacts if c.in_contact}
+        contact_positions = np.array([xyz(c.position) for c in touching.values()]).reshape(-1, 3)
+        in_contact = np.array([n in touching for n in self._rcp_names])
+        normals = np.array([xyz(touching[n].normal) if n in touching else np.zeros(3) for n in self._rcp_names])
+        velocities = run.step(stamp_ns, positions, in_contact, normals, contact_positions)
+        header = Header(stamp=states.header.stamp, frame_id=self._frame_id)
+        self._targets_pub.publish(RcpTargetArray(header=header, targets=[
+            RcpTarget(name=n, velocity=vector3(v)) for n, v in zip(self._rcp_names, velocities)]))
+        if (run.steps - 1) % self._status_every == 0:
+            self._publish_status(ExplorationStatus.EXPLORING, header)
+        if run.steps % self._feedback_every == 0:
+            self._goal.publish_feedback(Explore.Feedback(
+                sim_time=run.elapsed_ns(stamp_ns) / 1e9, contact_readings=run.contact_readings,
+                attractive_sources=len(run.field.attractive)))
+        if run.steps % self._markers_every == 1:
+            self._publish_markers(header)
+        return True
+
+    # ---- action ------------------------------------------------------------------------------------------
+    async def _execute(self, goal_handle):
+        goal = goal_handle.request
+        pose = goal.object_pose_estimate
+        center, size = xyz(pose.position), xyz(goal.object_size_estimate)
+        orientation = np.array([pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w])
+        strategy = goal.strategy or self._default_strategy
+        error = validate_goal(goal.sim_time_budget, strategy, center, orientation, size)
+        if not error and self._run is not None:
+            error = 'an exploration is already running'
+        if not error:
+            error = self._grid_size_error(size)
+        if error:
+            self.get_logger().warn(f'rejecting Explore goal: {error}')
+            goal_handle.abort()
+            return Explore.Result(success=False, message=error)
+        estimate = ObjectEstimate(center, orientation, size)
+        self._run = Exploration(estimate, round(goal.sim_time_budget * 1e9), goal.seed, self._config, self._noise)
+        self._goal, self._done = goal_handle, Future()
+        self.get_logger().info(f'exploring for {goal.sim_time_budget:.1f} s sim time with {strategy}, seed '
+                               f'{goal.seed}: {len(self._run.field.attractive)} attractive sources')
+        self._advance()
+        return await self._done
+
+    def _grid_size_error(self, size):
+        cells = np.prod(np.floor((size + 2 * self._config.grid_margin) / self._config.grid_spacing) + 1)
+        return '' if cells <= 200_000 else (f'the estimate needs {int(cells)} grid sources (limit 200000); '
+                                            'raise grid_spacing')
+
+    def _finish(self, reason, stamp_ns, message=''):
+        run, goal_handle = self._run, self._goal
+        header = Header(stamp=time_from_ns(stamp_ns), frame_id=self._frame_id)
+        self._publish_status(ExplorationStatus.FINISHED, header)
+        self._publish_markers(header)
+        result = Explore.Result(
+            success=reason in ('time_budget', 'no_attractive_sources'), message=message or reason,
+            termination=reason, sim_time=run.elapsed_ns(stamp_ns) / 1e9, steps=run.steps,
+            contact_readings=run.contact_readings, attractive_sources_left=len(run.field.attractive),
+            repulsive_sources=len(run.field.repulsive))
+        if reason == 'canceled':
+            goal_handle.canceled()
+        elif result.success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        self.get_logger().info(f'exploration finished ({reason}) after {result.sim_time:.2f} s sim time, '
+                               f'{result.steps} steps, {result.repulsive_sources} repulsive sources')
+        self._run = None
+        self._done.set_result(result)
+        return False
+
+    # ---- output ------------------------------------------------------------------------------------------
+    def _publish_status(self, state, header):
+        run = self._run
+        self._status_pub.publish(ExplorationStatus(
+            header=header, state=state, elapsed=run.elapsed_ns(ns_from_time(header.stamp)) / 1e9,
+            contact_readings=run.contact_readings, attractive_sources=len(run.field.attractive),
+            repulsive_sources=len(run.field.repulsive)))
+
+    def _publish_markers(self, header):
+        field = self._run.field
+        size = self._config.grid_spacing / 4.0
+        markers = []
+        for marker_id, (namespace, sources, rgb) in enumerate(
+                (('attractive', field.attractive, (0.1, 0.8, 0.2)), ('repulsive', field.repulsive, (0.9, 0.1, 0.1)))):
+            marker = Marker(header=header, ns=namespace, id=marker_id, type=Marker.SPHERE_LIST,
+                            action=Marker.ADD, points=[point(s) for s in sources],
+                            color=ColorRGBA(r=rgb[0], g=rgb[1], b=rgb[2], a=0.8))
+            marker.scale = vector3([size, size, size])
+            marker.pose.orientation.w = 1.0
+            markers.append(marker)
+        self._markers_pub.publish(MarkerArray(markers=markers))
+
+
+def main(args=None):
+    """Run the field node."""
+    run_node(FieldNode, args)
+
+
+if __name__ == '__main__':
+    main()

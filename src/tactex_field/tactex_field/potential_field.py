@@ -1,0 +1,128 @@
+"""Dynamic potential field for tactile exploration (Bierbaum et al., sections 2-3). Pure numpy.
+
+The potential is a superposition of harmonic (1/r) sources::
+
+    Phi(x) = sum_a -q_a / r_a  +  sum_r q_r / r_r,      r = sqrt(|x - s|^2 + eps^2)
+
+Attractive sources (charge q_a) start on a uniform grid over the exploration space around the rough
+object estimate; repulsive sources (q_r) mark touched surface. Each robot control point (RCP) moves
+with v = -k_v grad Phi, limited to a maximum speed. The softening eps keeps the field finite at a source.
+Update rules: an attractive source that an RCP passes within ``deletion_radius`` of without contact is
+deleted (that space is free); one within ``explored_radius`` of a contact is deleted too (that surface is
+known); each contact inserts a repulsive source unless one lies within ``repulsive_spacing``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+
+@dataclass(frozen=True)
+class FieldConfig:
+    """Tunables of the field; lengths in metres, speeds in m/s."""
+
+    grid_spacing: float = 0.015
+    grid_margin: float = 0.02           # the grid covers the estimated box grown by this on every side
+    gain: float = 2e-5                  # k_v [m^3/s per unit charge]
+    max_speed: float = 0.08
+    attractive_charge: float = 1.0
+    repulsive_charge: float = 0.5
+    softening: float = 0.005
+    deletion_radius: float = 0.015
+    explored_radius: float = 0.015
+    repulsive_spacing: float = 0.004
+
+
+@dataclass(frozen=True)
+class ObjectEstimate:
+    """Rough object pose and size, as a camera would give it: box centre, orientation (xyzw), extents."""
+
+    center: np.ndarray
+    orientation: np.ndarray
+    size: np.ndarray
+
+    def corrupted(self, rng, position_noise, orientation_noise, size_noise):
+        """A copy with Gaussian noise: position [m], rotation angle about a random axis [rad], relative size."""
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        rotation = Rotation.from_rotvec(axis * rng.normal(0.0, orientation_noise)) * Rotation.from_quat(self.orientation)
+        size = self.size * np.clip(1.0 + rng.normal(0.0, size_noise, 3), 0.5, 1.5)
+        return ObjectEstimate(self.center + rng.normal(0.0, position_noise, 3), rotation.as_quat(), size)
+
+
+def grid_sources(estimate, spacing, margin):
+    """Attractive source positions: a uniform grid filling the estimated box grown by ``margin``."""
+    half = np.asarray(estimate.size) / 2.0 + margin
+    axes = [np.arange(-h, h + 1e-9, spacing) for h in half]
+    axes = [a - (a[-1] + a[0]) / 2.0 for a in axes]  # centre the grid in the box
+    local = np.stack(np.meshgrid(*axes, indexing='ij'), axis=-1).reshape(-1, 3)
+    return Rotation.from_quat(estimate.orientation).apply(local) + np.asarray(estimate.center)
+
+
+def tangential(velocities, normals, in_contact):
+    """Remove the component that drives an in-contact RCP into the surface (outward normals)."""
+    velocities = np.array(velocities, dtype=float)
+    into = np.einsum('ij,ij->i', velocities, normals)
+    mask = np.asarray(in_contact) & (into < 0.0)
+    velocities[mask] -= into[mask, None] * normals[mask]
+    return velocities
+
+
+class DynamicPotentialField:
+    """Attractive and repulsive sources, the field they make, and the exploration update rules."""
+
+    def __init__(self, attractive_positions, config=FieldConfig()):
+        self.config = config
+        self.attractive = np.asarray(attractive_positions, dtype=float).reshape(-1, 3)
+        self.repulsive = np.zeros((0, 3))
+
+    def potential(self, positions):
+        """Phi at each row of ``positions``."""
+        c = self.config
+        positions = np.atleast_2d(positions)
+        total = np.zeros(len(positions))
+        for sources, charge in ((self.attractive, -c.attractive_charge), (self.repulsive, c.repulsive_charge)):
+            if len(sources):
+                r = np.sqrt(((positions[:, None, :] - sources[None]) ** 2).sum(-1) + c.softening ** 2)
+                total += charge * (1.0 / r).sum(axis=1)
+        return total
+
+    def gradient(self, positions):
+        """grad Phi at each row of ``positions`` (analytic)."""
+        c = self.config
+        positions = np.atleast_2d(positions)
+        grad = np.zeros_like(positions, dtype=float)
+        for sources, charge in ((self.attractive, -c.attractive_charge), (self.repulsive, c.repulsive_charge)):
+            if len(sources):
+                diff = positions[:, None, :] - sources[None]
+                r2 = (diff ** 2).sum(-1) + c.softening ** 2
+                grad += -charge * (diff / (r2 ** 1.5)[..., None]).sum(axis=1)
+        return grad
+
+    def velocities(self, positions):
+        """v = -k_v grad Phi, each limited to ``max_speed``."""
+        v = -self.config.gain * self.gradient(positions)
+        speed = np.linalg.norm(v, axis=1, keepdims=True)
+        return np.where(speed > self.config.max_speed, v * self.config.max_speed / np.maximum(speed, 1e-12), v)
+
+    def observe(self, rcp_positions, rcp_in_contact, contact_positions):
+        """Apply the update rules for one step; return (attractive deleted, repulsive inserted)."""
+        c = self.config
+        before = len(self.attractive)
+        free = np.asarray(rcp_positions, dtype=float).reshape(-1, 3)[~np.asarray(rcp_in_contact, dtype=bool)]
+        contacts = np.asarray(contact_positions, dtype=float).reshape(-1, 3)
+        if len(self.attractive):
+            keep = np.ones(len(self.attractive), dtype=bool)
+            for probes, radius in ((free, c.deletion_radius), (contacts, c.explored_radius)):
+                if len(probes):  # a handful of probes: a dense distance matrix beats building a tree
+                    distance = np.linalg.norm(self.attractive[:, None, :] - probes[None], axis=-1)
+                    keep &= distance.min(axis=1) >= radius
+            self.attractive = self.attractive[keep]
+        inserted = 0
+        for contact in contacts:
+            if len(self.repulsive) and np.min(np.linalg.norm(self.repulsive - contact, axis=1)) < c.repulsive_spacing:
+                continue
+            self.repulsive = np.vstack([self.repulsive, contact])
+            inserted += 1
+        return before - len(self.attractive), inserted

@@ -1,0 +1,97 @@
+import numpy as np
+import pytest
+
+from tactex_field.exploration import Exploration, validate_goal
+from tactex_field.potential_field import DynamicPotentialField, FieldConfig, ObjectEstimate, grid_sources, tangential
+
+
+def random_field(seed=0):
+    rng = np.random.default_rng(seed)
+    field = DynamicPotentialField(rng.uniform(-0.1, 0.1, (40, 3)), FieldConfig(softening=0.003))
+    field.repulsive = rng.uniform(-0.1, 0.1, (15, 3))
+    return field, rng
+
+
+def test_gradient_matches_finite_differences():
+    field, rng = random_field()
+    points = rng.uniform(-0.12, 0.12, (20, 3))
+    h = 1e-6
+    numeric = np.stack([(field.potential(points + h * e) - field.potential(points - h * e)) / (2 * h)
+                        for e in np.eye(3)], axis=1)
+    np.testing.assert_allclose(field.gradient(points), numeric, rtol=1e-5, atol=1e-3)
+
+
+def test_velocity_points_down_the_potential_and_respects_the_speed_limit():
+    field, rng = random_field(1)
+    points = rng.uniform(-0.12, 0.12, (50, 3))
+    v = field.velocities(points)
+    assert np.all(np.linalg.norm(v, axis=1) <= field.config.max_speed + 1e-12)
+    step = 1e-5 * v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-12)
+    assert np.all(field.potential(points + step) < field.potential(points))
+
+
+def test_single_attractive_source_pulls_and_repulsive_pushes():
+    attract = DynamicPotentialField([[0.0, 0.0, 0.0]])
+    assert attract.velocities([[0.1, 0.0, 0.0]])[0, 0] < 0
+    repel = DynamicPotentialField(np.zeros((0, 3)))
+    repel.repulsive = np.zeros((1, 3))
+    assert repel.velocities([[0.1, 0.0, 0.0]])[0, 0] > 0
+
+
+def test_grid_covers_the_estimated_box_plus_margin():
+    estimate = ObjectEstimate(np.array([0.1, 0.2, 0.3]), np.array([0, 0, 0, 1.0]), np.array([0.2, 0.1, 0.06]))
+    sources = grid_sources(estimate, 0.02, 0.01)
+    np.testing.assert_allclose(sources.mean(axis=0), estimate.center, atol=1e-9)
+    extent = sources.max(axis=0) - sources.min(axis=0)
+    assert np.all(extent <= estimate.size + 0.02 + 1e-9) and np.all(extent >= estimate.size + 0.02 - 0.02)
+
+
+def test_sources_passed_without_contact_are_deleted_and_contacts_insert_repulsive_sources():
+    field = DynamicPotentialField([[0.0, 0, 0], [0.1, 0, 0], [0.2, 0, 0]], FieldConfig(deletion_radius=0.02,
+                                                                                          explored_radius=0.02))
+    deleted, inserted = field.observe([[0.005, 0, 0], [0.1, 0.0, 0]], [False, True], np.zeros((0, 3)))
+    assert (deleted, inserted) == (1, 0)  # only the source near the free RCP goes
+    np.testing.assert_allclose(field.attractive, [[0.1, 0, 0], [0.2, 0, 0]])
+    deleted, inserted = field.observe(np.zeros((0, 3)), np.zeros(0, bool), [[0.19, 0, 0], [0.191, 0, 0]])
+    assert deleted == 1 and inserted == 1  # explored surface clears its source; the second contact is too close
+    assert len(field.repulsive) == 1
+
+
+def test_tangential_removes_only_the_inward_component():
+    v = np.array([[1.0, 0, -1.0], [1.0, 0, -1.0], [0, 0, 1.0]])
+    n = np.array([[0, 0, 1.0], [0, 0, 1.0], [0, 0, 1.0]])
+    out = tangential(v, n, [True, False, True])
+    np.testing.assert_allclose(out, [[1.0, 0, 0], [1.0, 0, -1.0], [0, 0, 1.0]])
+
+
+def test_estimate_noise_is_seeded():
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    a = Exploration(estimate, 10**9, 7, FieldConfig())
+    b = Exploration(estimate, 10**9, 7, FieldConfig())
+    c = Exploration(estimate, 10**9, 8, FieldConfig())
+    np.testing.assert_array_equal(a.field.attractive, b.field.attractive)
+    assert not np.array_equal(a.estimate.center, c.estimate.center)
+
+
+def test_exploration_ends_on_the_budget():
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    run = Exploration(estimate, 100, 0, FieldConfig())
+    assert run.termination(0) == ''
+    run.step(0, np.ones((1, 3)), [False], np.zeros((1, 3)), np.zeros((0, 3)))
+    assert run.termination(99) == '' and run.termination(100) == 'time_budget'
+
+
+@pytest.mark.parametrize('budget, strategy, orientation, size, fragment', [
+    (float('nan'), 'dpf', [0, 0, 0, 1], [0.1] * 3, 'sim_time_budget'),
+    (-1.0, 'dpf', [0, 0, 0, 1], [0.1] * 3, 'sim_time_budget'),
+    (1.0, 'magic', [0, 0, 0, 1], [0.1] * 3, 'unknown strategy'),
+    (1.0, 'dpf', [0, 0, 0, 0], [0.1] * 3, 'unit quaternion'),
+    (1.0, 'dpf', [0, 0, 0, 1], [0.1, -1, 0.1], 'object_size_estimate'),
+    (1.0, 'dpf', [0, 0, 0, 1], [0.1, float('inf'), 0.1], 'NaN or infinite'),
+])
+def test_goal_validation_names_the_problem(budget, strategy, orientation, size, fragment):
+    assert fragment in validate_goal(budget, strategy, np.zeros(3), np.array(orientation, float), np.array(size))
+
+
+def test_valid_goal_passes():
+    assert validate_goal(5.0, 'dpf', np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1)) == ''

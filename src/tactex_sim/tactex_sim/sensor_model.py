@@ -1,0 +1,130 @@
+"""Tactile sensor model and the oriented point set (pure: numpy and the URDF text only).
+
+Each sensor link of the hand description is either a fingertip sphere (collision ``<sphere>``, centred
+at the link origin) or a flat pad (collision ``<box>``, outward normal along the link's +z axis). As in the
+paper, the object's surface normal is *estimated from the sensor*, not measured: for a sphere it is the
+direction from the sphere centre to the sensed contact location, for a pad it is the pad's outward axis.
+``normal_source='true'`` switches to the simulator's contact normal, for ablation.
+"""
+
+from dataclasses import dataclass
+import xml.etree.ElementTree as ElementTree
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class SensorGeometry:
+    """One tactile sensor: link name, 'sphere' or 'pad', sphere radius (0 for pads)."""
+
+    name: str
+    kind: str
+    radius: float = 0.0
+
+
+def sensors_from_urdf(urdf_text):
+    """Sensor links (names ending in ``_sensor``) in document order; their index is the sensor id."""
+    root = ElementTree.fromstring(urdf_text)
+    sensors = []
+    for link in root.iter('link'):
+        name = link.get('name', '')
+        if not name.endswith('_sensor'):
+            continue
+        sphere = link.find('collision/geometry/sphere')
+        if sphere is not None:
+            sensors.append(SensorGeometry(name, 'sphere', float(sphere.get('radius'))))
+        elif link.find('collision/geometry/box') is not None:
+            sensors.append(SensorGeometry(name, 'pad'))
+        else:
+            raise ValueError(f"sensor link '{name}' has neither a sphere nor a box collision")
+    if not sensors:
+        raise ValueError('the hand description has no *_sensor links')
+    return sensors
+
+
+@dataclass(frozen=True)
+class SensorReading:
+    """What one sensor reports in one step (positions and normals in the world frame)."""
+
+    sensor_id: int
+    in_contact: bool
+    position: np.ndarray
+    normal: np.ndarray
+    force: float
+
+
+def rotation_z_axis(quaternion_xyzw):
+    """Third column of the rotation matrix of a unit quaternion (x, y, z, w): the frame's z axis."""
+    x, y, z, w = quaternion_xyzw
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
+def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal_source='sensor'):
+    """Apply the sensor model to one step's raw contacts.
+
+    ``contacts`` is a list of dicts with keys sensor_id, sensor_position (3), sensor_orientation (xyzw),
+    position_on_sensor (3), normal_on_object (3), normal_force. Returns one SensorReading per sensor in
+    sensor-id order. A sensor is in contact when its summed normal force reaches ``force_threshold``; its
+    location is the force-weighted mean of its contact points plus isotropic Gaussian noise of standard
+    deviation ``position_noise`` [m].
+    """
+    by_sensor = {}
+    for contact in contacts:
+        by_sensor.setdefault(contact['sensor_id'], []).append(contact)
+    readings = []
+    for sensor_id, sensor in enumerate(sensors):
+        group = by_sensor.get(sensor_id, [])
+        forces = np.array([c['normal_force'] for c in group], dtype=float)
+        total = float(forces.sum()) if group else 0.0
+        if not group or total < force_threshold or total <= 0.0:
+            readings.append(SensorReading(sensor_id, False, np.zeros(3), np.zeros(3), total))
+            continue
+        weights = forces / total
+        location = weights @ np.array([c['position_on_sensor'] for c in group], dtype=float)
+        if normal_source == 'true':
+            normal = weights @ np.array([c['normal_on_object'] for c in group], dtype=float)
+        elif sensor.kind == 'sphere':
+            normal = location - np.asarray(group[0]['sensor_position'], dtype=float)
+        else:
+            normal = rotation_z_axis(group[0]['sensor_orientation'])
+        norm = np.linalg.norm(normal)
+        normal = normal / norm if norm > 1e-12 else rotation_z_axis(group[0]['sensor_orientation'])
+        location = location + rng.normal(0.0, position_noise, 3) if position_noise > 0 else location
+        readings.append(SensorReading(sensor_id, True, location, normal, total))
+    return readings
+
+
+class OrientedPointSet:
+    """Accumulated contacts, de-duplicated on a voxel grid: the first reading in a voxel is kept.
+
+    Keeping the first (not an average) makes the set independent of how long a finger rests in a voxel
+    and keeps runs bit-for-bit reproducible.
+    """
+
+    def __init__(self, voxel_size):
+        if not voxel_size > 0:
+            raise ValueError(f'voxel_size must be > 0, got {voxel_size}')
+        self.voxel_size = float(voxel_size)
+        self._voxels = set()
+        self._points, self._normals, self._stamps, self._sensor_ids = [], [], [], []
+
+    def __len__(self):
+        return len(self._points)
+
+    def add(self, position, normal, stamp, sensor_id):
+        """Add one reading; return True when it fell into a new voxel."""
+        key = tuple(np.floor(np.asarray(position) / self.voxel_size).astype(np.int64))
+        if key in self._voxels:
+            return False
+        self._voxels.add(key)
+        self._points.append(np.asarray(position, dtype=float))
+        self._normals.append(np.asarray(normal, dtype=float))
+        self._stamps.append(float(stamp))
+        self._sensor_ids.append(int(sensor_id))
+        return True
+
+    def arrays(self):
+        """(points N×3, normals N×3, stamps N, sensor_ids N) as numpy arrays."""
+        count = len(self._points)
+        return (np.array(self._points).reshape(count, 3), np.array(self._normals).reshape(count, 3),
+                np.array(self._stamps), np.array(self._sensor_ids, dtype=int))

@@ -1,0 +1,161 @@
+"""ROS 2 shell of the PyBullet simulation: publishes /clock, joint_states and raw_contacts, applies joint_commands.
+
+Lockstep: the world advances from step k to k+1 only when a joint_commands message stamped with step k's
+time has arrived. A command that does not come within ``command_timeout`` of wall time is reported; the
+step is never skipped.
+"""
+
+import time
+
+import numpy as np
+from geometry_msgs.msg import Pose, Quaternion
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+
+from tactex_common.conversions import ns_from_time, point, time_from_ns, vector3
+from tactex_common.node_main import run_node
+from tactex_common.parameters import declare
+from tactex_common.qos import LOCKSTEP
+from tactex_interfaces.msg import RawContact, RawContactArray
+from tactex_sim.simulation import HandSimulation, PhysicsConfig
+
+
+def raw_contact_msg(contact):
+    """RawContact message from a HandSimulation.sensor_contacts() entry."""
+    x, y, z, w = map(float, contact['sensor_orientation'])
+    return RawContact(sensor=contact['sensor'], sensor_id=contact['sensor_id'],
+                      sensor_pose=Pose(position=point(contact['sensor_position']),
+                                       orientation=Quaternion(x=x, y=y, z=z, w=w)),
+                      position_on_sensor=point(contact['position_on_sensor']),
+                      position_on_object=point(contact['position_on_object']),
+                      normal_on_object=vector3(contact['normal_on_object']), normal_force=contact['normal_force'])
+
+
+class SimNode(Node):
+    """Owns the HandSimulation and its lockstep clock."""
+
+    def __init__(self):
+        super().__init__('sim', start_parameter_services=False, parameter_overrides=[Parameter('use_sim_time', value=False)])
+        urdf_path = declare(self, 'urdf_path', '', 'Hand URDF file.')
+        object_mesh = declare(self, 'object_mesh', '', 'Object mesh file (OBJ/STL) loaded as a static concave trimesh.')
+        object_scale = declare(self, 'object_scale', 1.0, 'Uniform scale applied to the object mesh.',
+                               minimum=1e-6, maximum=1e6)
+        object_position = declare(self, 'object_position', [0.0, 0.0, 0.25], 'World position of the mesh frame [m].')
+        object_orientation = declare(self, 'object_orientation', [0.0, 0.0, 0.0, 1.0],
+                                     'World orientation of the mesh frame, quaternion x y z w.')
+        home_names = declare(self, 'home_joint_names', [''], 'Joints with a non-zero start position.')
+        home_positions = declare(self, 'home_joint_positions', [0.0], 'Start positions of home_joint_names [rad or m].')
+        defaults = PhysicsConfig()
+        time_step = declare(self, 'time_step', defaults.time_step, 'Physics time step [s].', minimum=1e-4, maximum=0.02)
+        substeps = declare(self, 'substeps', defaults.substeps, 'Physics steps per control step.', minimum=1, maximum=100)
+        solver_iterations = declare(self, 'solver_iterations', defaults.solver_iterations,
+                                    'Constraint solver iterations per physics step.', minimum=1, maximum=1000)
+        gravity = declare(self, 'gravity', -9.81, 'World z gravity [m/s^2].', minimum=-20.0, maximum=20.0)
+        hand_friction = declare(self, 'hand_friction', 0.3, 'Lateral friction of the hand links.',
+                                minimum=0.0, maximum=5.0)
+        object_friction = declare(self, 'object_friction', 0.5, 'Lateral friction of the object.',
+                                  minimum=0.0, maximum=5.0)
+        self._command_timeout = declare(self, 'command_timeout', 2.0,
+                                        'Wall time after which a missing command is reported [s].',
+                                        minimum=0.01, maximum=3600.0)
+        self._realtime = declare(self, 'realtime', False, 'Pace the simulation to the wall clock.')
+        self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
+
+        if not urdf_path:
+            raise ValueError("parameter 'urdf_path' is empty")
+        if not object_mesh:
+            raise ValueError("parameter 'object_mesh' is empty")
+        home_names = [n for n in home_names if n]
+        if home_names and len(home_positions) != len(home_names):
+            raise ValueError("parameters 'home_joint_names' and 'home_joint_positions' differ in length")
+        if len(object_position) != 3 or len(object_orientation) != 4 or \
+                not np.isclose(np.linalg.norm(object_orientation), 1.0, atol=1e-3):
+            raise ValueError("parameters 'object_position' (3) / 'object_orientation' (unit quaternion, 4) are malformed")
+        config = PhysicsConfig(time_step=time_step, substeps=substeps, gravity=gravity, solver_iterations=solver_iterations,
+                               sensor_friction=hand_friction, object_friction=object_friction)
+        self._sim = HandSimulation(urdf_path, object_mesh, object_scale, object_position, object_orientation,
+                                   dict(zip(home_names, home_positions)), config)
+        self._joint_index = {name: i for i, name in enumerate(self._sim.joint_names)}
+        self._control_period_ns = round(time_step * 1e9) * substeps
+        self._step = 0
+        self._velocities = np.zeros(len(self._sim.joint_names))
+
+        self._clock_pub = self.create_publisher(ClockMsg, '/clock', LOCKSTEP)
+        self._joint_pub = self.create_publisher(JointState, 'joint_states', LOCKSTEP)
+        self._contact_pub = self.create_publisher(RawContactArray, 'raw_contacts', LOCKSTEP)
+        self.create_subscription(JointState, 'joint_commands', self._on_command, LOCKSTEP)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.25, self._check_timeout, clock=wall)
+        self._last_progress = time.monotonic()
+        self._wall_start = None
+        self._publish_state()
+        self.get_logger().info(f'simulating {len(self._sim.joint_names)} joints, {len(self._sim.sensor_links)} '
+                               f'sensors, control period {self._control_period_ns / 1e9:.3f} s; waiting for step 0 commands')
+
+    def _stamp(self):
+        return time_from_ns(self._step * self._control_period_ns)
+
+    def _publish_state(self):
+        stamp = self._stamp()
+        header = Header(stamp=stamp, frame_id=self._frame_id)
+        self._clock_pub.publish(ClockMsg(clock=stamp))
+        positions, velocities, efforts = self._sim.joint_state()
+        self._joint_pub.publish(JointState(header=header, name=self._sim.joint_names, position=positions.tolist(),
+                                           velocity=velocities.tolist(), effort=efforts.tolist()))
+        contacts = [raw_contact_msg(c) for c in self._sim.sensor_contacts()]
+        self._contact_pub.publish(RawContactArray(header=header, contacts=contacts))
+
+    def _on_command(self, msg):
+        stamp_ns = ns_from_time(msg.header.stamp)
+        expected_ns = self._step * self._control_period_ns
+        if stamp_ns != expected_ns:
+            self.get_logger().warn(f'dropping joint_commands stamped {stamp_ns / 1e9:.3f} s; waiting for step '
+                                   f'{expected_ns / 1e9:.3f} s', throttle_duration_sec=2.0)
+            return
+        if len(msg.velocity) != len(msg.name) or not np.all(np.isfinite(msg.velocity)):
+            self.get_logger().warn('dropping joint_commands: velocity must be finite and as long as name',
+                                   throttle_duration_sec=2.0)
+            return
+        unknown = [n for n in msg.name if n not in self._joint_index]
+        if unknown:
+            self.get_logger().warn(f'dropping joint_commands with unknown joints {unknown[:3]}',
+                                   throttle_duration_sec=2.0)
+            return
+        velocities = np.zeros(len(self._sim.joint_names))
+        velocities[[self._joint_index[n] for n in msg.name]] = msg.velocity
+        self._sim.command(velocities)
+        self._sim.step()
+        self._step += 1
+        if self._realtime:
+            if self._wall_start is None:
+                self._wall_start = time.monotonic() - self._step * self._control_period_ns / 1e9
+            delay = self._wall_start + self._step * self._control_period_ns / 1e9 - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+        self._publish_state()
+        self._last_progress = time.monotonic()
+
+    def _check_timeout(self):
+        waited = time.monotonic() - self._last_progress
+        if self._step > 0 and waited > self._command_timeout:
+            self.get_logger().warn(f'no joint_commands for step {self._step} ({self._stamp().sec}.'
+                                   f'{self._stamp().nanosec:09d} s) after {waited:.1f} s wall time; holding',
+                                   throttle_duration_sec=self._command_timeout)
+
+    def destroy_node(self):
+        """Disconnect PyBullet before the node goes."""
+        self._sim.close()
+        super().destroy_node()
+
+
+def main(args=None):
+    """Run the sim node."""
+    run_node(SimNode, args)
+
+
+if __name__ == '__main__':
+    main()

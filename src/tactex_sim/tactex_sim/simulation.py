@@ -1,0 +1,120 @@
+"""PyBullet world of the tactex hand and a fixed object (pure: no ROS).
+
+The hand is a fixed-base multibody (the 6-DOF wrist chain starts at the world); the object is a static
+body whose collision shape is the concave triangle mesh itself, so fingers can enter its concavities.
+Joints are velocity-controlled with their URDF effort limits. Stepping is explicit and fixed-step, so
+the same command sequence always gives the same trajectory.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """Fixed-step physics settings."""
+
+    time_step: float = 0.02           # physics step [s]; 10 ms steps cost twice the wall time for the same motion
+    substeps: int = 2                 # physics steps per control step
+    gravity: float = -9.81            # world z gravity [m/s^2]
+    sensor_friction: float = 0.3      # lateral friction of the hand's links (low: fingertips slide)
+    object_friction: float = 0.5
+    solver_iterations: int = 10
+
+
+class HandSimulation:
+    """The hand, the object and one fixed-step physics world."""
+
+    def __init__(self, urdf_path, object_mesh, object_scale, object_position, object_orientation,
+                 initial_positions, config=PhysicsConfig()):
+        self.config = config
+        self._client = BulletClient(connection_mode=pybullet.DIRECT)
+        client = self._client
+        client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
+                                         deterministicOverlappingPairs=1)
+        client.setGravity(0.0, 0.0, config.gravity)
+        self.hand = client.loadURDF(urdf_path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=object_mesh, meshScale=[object_scale] * 3,
+                                            flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH)
+        if shape < 0:
+            raise ValueError(f'PyBullet could not load the object mesh {object_mesh}')
+        self.object = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
+                                             basePosition=list(object_position),
+                                             baseOrientation=list(object_orientation))
+        client.changeDynamics(self.object, -1, lateralFriction=config.object_friction)
+
+        self.joint_names, self._joint_indices, self.sensor_links, self._sensor_indices = [], [], [], []
+        efforts = []
+        for index in range(client.getNumJoints(self.hand)):
+            info = client.getJointInfo(self.hand, index)
+            link_name = info[12].decode()
+            client.changeDynamics(self.hand, index, lateralFriction=config.sensor_friction)
+            if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
+                self.joint_names.append(info[1].decode())
+                self._joint_indices.append(index)
+                efforts.append(info[10])
+            if link_name.endswith('_sensor'):
+                self.sensor_links.append(link_name)
+                self._sensor_indices.append(index)
+        self._efforts = np.array(efforts)
+        self._sensor_id_of_link = {link: i for i, link in enumerate(self._sensor_indices)}
+        unknown = sorted(set(initial_positions) - set(self.joint_names))
+        if unknown:
+            raise ValueError(f'unknown joints in the initial positions: {", ".join(unknown)}')
+        for name, index in zip(self.joint_names, self._joint_indices):
+            client.resetJointState(self.hand, index, float(initial_positions.get(name, 0.0)))
+        # Unlock the default velocity motors' pull to zero; commands arrive every control step.
+        self.command(np.zeros(len(self.joint_names)))
+
+    @property
+    def control_period(self):
+        """Sim time of one control step [s]."""
+        return self.config.time_step * self.config.substeps
+
+    def command(self, velocities):
+        """Set joint velocity targets (joint_names order), each motor limited to its URDF effort."""
+        self._client.setJointMotorControlArray(self.hand, self._joint_indices, pybullet.VELOCITY_CONTROL,
+                                               targetVelocities=list(map(float, velocities)),
+                                               forces=list(self._efforts))
+
+    def step(self):
+        """Advance one control step (``substeps`` physics steps)."""
+        for _ in range(self.config.substeps):
+            self._client.stepSimulation()
+
+    def joint_state(self):
+        """(positions, velocities, efforts) in joint_names order."""
+        states = self._client.getJointStates(self.hand, self._joint_indices)
+        return (np.array([s[0] for s in states]), np.array([s[1] for s in states]),
+                np.array([s[3] for s in states]))
+
+    def sensor_contacts(self):
+        """Contact points between sensor links and the object, as dicts (see sensor_model.read_sensors)."""
+        points = self._client.getContactPoints(bodyA=self.hand, bodyB=self.object)
+        touching = sorted({p[3] for p in points if p[3] in self._sensor_id_of_link})
+        if not touching:
+            return []
+        poses = dict(zip(touching, self._client.getLinkStates(self.hand, touching)))
+        contacts = []
+        for p in points:
+            link = p[3]
+            if link not in self._sensor_id_of_link:
+                continue
+            contacts.append({
+                'sensor_id': self._sensor_id_of_link[link],
+                'sensor': self.sensor_links[self._sensor_id_of_link[link]],
+                'sensor_position': np.array(poses[link][4]),
+                'sensor_orientation': np.array(poses[link][5]),
+                'position_on_sensor': np.array(p[5]),
+                'position_on_object': np.array(p[6]),
+                'normal_on_object': np.array(p[7]),
+                'normal_force': float(p[9]),
+            })
+        return contacts
+
+    def close(self):
+        """Disconnect the physics client."""
+        self._client.disconnect()

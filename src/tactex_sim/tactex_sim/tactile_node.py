@@ -1,0 +1,103 @@
+"""ROS 2 shell of the tactile sensor model: raw_contacts -> contacts (per step) and contact_cloud (accumulated)."""
+
+from pathlib import Path
+
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Header
+
+from tactex_common.conversions import cloud_to_msg, ns_from_time, point, vector3, xyz
+from tactex_common.node_main import run_node
+from tactex_common.parameters import declare
+from tactex_common.qos import LOCKSTEP
+from tactex_interfaces.msg import ExplorationStatus, RawContactArray, TactileContact, TactileContactArray
+from tactex_sim.sensor_model import OrientedPointSet, read_sensors, sensors_from_urdf
+
+
+class TactileNode(Node):
+    """Turns simulator contacts into sensor readings and the de-duplicated oriented point set."""
+
+    def __init__(self):
+        super().__init__('tactile', start_parameter_services=False)
+        urdf_path = declare(self, 'urdf_path', '', 'Hand URDF file; its *_sensor links define the sensors.')
+        self._force_threshold = declare(self, 'force_threshold', 0.05, 'Minimum sensed normal force [N].',
+                                        minimum=0.0, maximum=100.0)
+        self._position_noise = declare(self, 'position_noise', 0.0005,
+                                       'Std. dev. of the contact location noise [m].', minimum=0.0, maximum=0.05)
+        self._normal_source = declare(self, 'normal_source', 'sensor',
+                                      "'sensor': normal estimated from the sensor geometry (paper); "
+                                      "'true': simulator normals, for ablation.")
+        voxel_size = declare(self, 'voxel_size', 0.003, 'Edge of the de-duplication voxel [m].',
+                             minimum=1e-5, maximum=0.1)
+        self._seed = declare(self, 'seed', 0, 'Seed of the sensor noise (combined with the step time).',
+                             minimum=0, maximum=2**31 - 1)
+        self._cloud_period_ns = round(1e9 * declare(self, 'cloud_publish_period', 0.5,
+                                                     'Sim time between contact_cloud messages [s].',
+                                                     minimum=0.0, maximum=3600.0))
+        self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
+        if self._normal_source not in ('sensor', 'true'):
+            raise ValueError(f"parameter 'normal_source' must be 'sensor' or 'true', got '{self._normal_source}'")
+        if not urdf_path:
+            raise ValueError("parameter 'urdf_path' is empty")
+        self._sensors = sensors_from_urdf(Path(urdf_path).read_text())
+        self._points = OrientedPointSet(voxel_size)
+        self._last_stamp = None
+        self._last_cloud_ns = None
+        self._cloud_pub = self.create_publisher(PointCloud2, 'contact_cloud', LOCKSTEP)
+        self._contacts_pub = self.create_publisher(TactileContactArray, 'contacts', LOCKSTEP)
+        self.create_subscription(RawContactArray, 'raw_contacts', self._on_raw_contacts, LOCKSTEP)
+        self.create_subscription(ExplorationStatus, 'exploration_status', self._on_status, LOCKSTEP)
+        self.get_logger().info(f'{len(self._sensors)} tactile sensors, normals from {self._normal_source}')
+
+    def _on_raw_contacts(self, msg):
+        stamp_ns = ns_from_time(msg.header.stamp)
+        if self._last_stamp is not None and stamp_ns <= ns_from_time(self._last_stamp):
+            return  # a repeated or stale step (e.g. transient-local history after a restart)
+        contacts = []
+        for c in msg.contacts:
+            values = [xyz(c.position_on_sensor), xyz(c.normal_on_object), xyz(c.sensor_pose.position)]
+            orientation = np.array([c.sensor_pose.orientation.x, c.sensor_pose.orientation.y,
+                                    c.sensor_pose.orientation.z, c.sensor_pose.orientation.w])
+            if c.sensor_id >= len(self._sensors) or not all(np.all(np.isfinite(v)) for v in values) \
+                    or not np.isfinite(c.normal_force):
+                self.get_logger().warn(f'dropping a malformed raw contact of sensor {c.sensor_id}',
+                                       throttle_duration_sec=2.0)
+                continue
+            contacts.append({'sensor_id': c.sensor_id, 'position_on_sensor': values[0], 'normal_on_object': values[1],
+                             'sensor_position': values[2], 'sensor_orientation': orientation,
+                             'normal_force': c.normal_force})
+        rng = np.random.default_rng([self._seed, stamp_ns])
+        readings = read_sensors(self._sensors, contacts, self._force_threshold, self._position_noise, rng,
+                                self._normal_source)
+        stamp_s = stamp_ns / 1e9
+        for r in readings:
+            if r.in_contact:
+                self._points.add(r.position, r.normal, stamp_s, r.sensor_id)
+        self._last_stamp = msg.header.stamp
+        self._contacts_pub.publish(TactileContactArray(
+            header=Header(stamp=msg.header.stamp, frame_id=self._frame_id),
+            contacts=[TactileContact(sensor=self._sensors[r.sensor_id].name, sensor_id=r.sensor_id,
+                                     in_contact=r.in_contact, position=point(r.position), normal=vector3(r.normal),
+                                     force=r.force) for r in readings]))
+        if self._last_cloud_ns is None or stamp_ns - self._last_cloud_ns >= self._cloud_period_ns:
+            self._publish_cloud()
+
+    def _on_status(self, msg):
+        if msg.state == ExplorationStatus.FINISHED and self._last_stamp is not None:
+            self._publish_cloud()
+
+    def _publish_cloud(self):
+        points, normals, stamps, sensor_ids = self._points.arrays()
+        self._cloud_pub.publish(cloud_to_msg(points, normals, stamps, sensor_ids,
+                                             Header(stamp=self._last_stamp, frame_id=self._frame_id)))
+        self._last_cloud_ns = ns_from_time(self._last_stamp)
+
+
+def main(args=None):
+    """Run the tactile node."""
+    run_node(TactileNode, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,61 @@
+import numpy as np
+
+from tactex_sim.sensor_model import OrientedPointSet, SensorGeometry, read_sensors, rotation_z_axis, sensors_from_urdf
+
+URDF = """<robot name="r">
+  <link name="base"/>
+  <link name="tip_sensor"><collision><geometry><sphere radius="0.01"/></geometry></collision></link>
+  <link name="pad_sensor"><collision><geometry><box size="0.02 0.02 0.002"/></geometry></collision></link>
+</robot>"""
+
+
+def contact(sensor_id, on_sensor, force, sensor_position=(0, 0, 0), orientation=(0, 0, 0, 1), true_normal=(0, 0, 1)):
+    return {'sensor_id': sensor_id, 'position_on_sensor': np.array(on_sensor, float), 'normal_force': force,
+            'sensor_position': np.array(sensor_position, float), 'sensor_orientation': np.array(orientation, float),
+            'normal_on_object': np.array(true_normal, float)}
+
+
+def test_sensors_come_from_the_urdf_in_order():
+    sensors = sensors_from_urdf(URDF)
+    assert sensors == [SensorGeometry('tip_sensor', 'sphere', 0.01), SensorGeometry('pad_sensor', 'pad')]
+
+
+def test_sphere_normal_is_estimated_from_the_contact_location_on_the_sensor():
+    sensors = sensors_from_urdf(URDF)
+    # true object normal deliberately different: the estimate must not use it
+    readings = read_sensors(sensors, [contact(0, [0.0, 0.01, 0.0], 1.0, true_normal=(1, 0, 0))], 0.05, 0.0,
+                            np.random.default_rng(0))
+    assert readings[0].in_contact and not readings[1].in_contact
+    np.testing.assert_allclose(readings[0].normal, [0, 1, 0])
+    np.testing.assert_allclose(readings[0].position, [0, 0.01, 0])
+
+
+def test_pad_normal_is_the_pad_axis_and_true_normals_are_an_option():
+    sensors = sensors_from_urdf(URDF)
+    rotated = (np.sin(np.pi / 4), 0, 0, np.cos(np.pi / 4))  # 90 deg about x: z axis -> -y
+    raw = [contact(1, [0, 0, 0], 1.0, orientation=rotated, true_normal=(0, 0, 1))]
+    np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0))[1].normal, [0, -1, 0],
+                               atol=1e-12)
+    np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0), 'true')[1].normal,
+                               [0, 0, 1])
+    np.testing.assert_allclose(rotation_z_axis(rotated), [0, -1, 0], atol=1e-12)
+
+
+def test_force_threshold_location_weighting_and_noise():
+    sensors = sensors_from_urdf(URDF)
+    raw = [contact(0, [0.01, 0, 0], 0.03), contact(0, [0, 0.01, 0], 0.01)]
+    assert read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0))[0].in_contact is False
+    reading = read_sensors(sensors, raw, 0.01, 0.0, np.random.default_rng(0))[0]
+    np.testing.assert_allclose(reading.position, [0.0075, 0.0025, 0])
+    noisy = [read_sensors(sensors, raw, 0.01, 0.001, np.random.default_rng(s))[0].position for s in range(400)]
+    assert abs(np.std(np.array(noisy)[:, 0]) - 0.001) < 0.0002
+
+
+def test_point_set_keeps_the_first_reading_per_voxel():
+    points = OrientedPointSet(0.01)
+    assert points.add([0.001, 0.001, 0.001], [0, 0, 1], 0.0, 0)
+    assert not points.add([0.009, 0.002, 0.003], [1, 0, 0], 1.0, 1)
+    assert points.add([0.011, 0.0, 0.0], [1, 0, 0], 2.0, 1)
+    p, n, stamps, ids = points.arrays()
+    assert len(points) == 2 and stamps.tolist() == [0.0, 2.0] and ids.tolist() == [0, 1]
+    np.testing.assert_allclose(n[0], [0, 0, 1])

@@ -1,0 +1,33 @@
+import numpy as np
+
+from tactex_vmc.vmc import VmcConfig, joint_velocities
+
+
+def test_redundant_joints_realise_the_target_without_overshoot():
+    # Two prismatic joints both move the single RCP along x: each answers fully, then the global
+    # least-squares factor halves them so the RCP moves exactly at the target speed.
+    jacobians = np.array([[[1.0, 1.0], [0.0, 0.0], [0.0, 0.0]]])
+    qdot = joint_velocities(jacobians, [[0.1, 0, 0]], np.zeros(2), -np.ones(2), np.ones(2), np.ones(2))
+    np.testing.assert_allclose(jacobians[0] @ qdot, [0.1, 0, 0])
+
+
+def test_lever_arm_does_not_change_the_realised_speed():
+    for lever in (0.02, 0.2):
+        jacobians = np.array([[[0.0], [lever], [0.0]]])  # revolute joint, RCP at distance `lever`
+        qdot = joint_velocities(jacobians, [[0, 0.05, 0]], np.zeros(1), -np.ones(1) * 3, np.ones(1) * 3, np.ones(1) * 100)
+        np.testing.assert_allclose(jacobians[0] @ qdot, [0, 0.05, 0])
+
+
+def test_joints_stop_at_limits_and_speed_limits_hold():
+    jacobians = np.array([[[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]])
+    q = np.array([0.99, 0.0])
+    qdot = joint_velocities(jacobians, [[1.0, 5.0, 0]], q, -np.ones(2), np.ones(2), np.array([1.0, 0.5]),
+                            VmcConfig(limit_margin=0.02))
+    assert qdot[0] == 0.0  # would leave the range
+    assert abs(qdot[1]) <= 0.5 + 1e-12
+
+
+def test_opposite_targets_cancel_on_a_shared_joint():
+    jacobians = np.array([[[1.0], [0], [0]], [[1.0], [0], [0]]])
+    qdot = joint_velocities(jacobians, [[0.1, 0, 0], [-0.1, 0, 0]], np.zeros(1), -np.ones(1), np.ones(1), np.ones(1))
+    np.testing.assert_allclose(qdot, [0.0], atol=1e-12)

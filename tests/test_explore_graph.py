@@ -1,0 +1,124 @@
+"""The real multi-process graph: explore briefly, then read the bag back with both readers."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags
+from tactex_common.conversions import cloud_from_msg
+
+GRAPH_TOPICS = {'/clock', '/tactex/joint_states', '/tactex/raw_contacts', '/tactex/contacts', '/tactex/contact_cloud',
+                '/tactex/rcp_states', '/tactex/rcp_targets', '/tactex/joint_commands', '/tactex/field_markers',
+                '/tactex/exploration_status'}
+
+
+def final_cloud(messages):
+    """Points of the last contact_cloud in a bag's message stream."""
+    clouds = [msg for topic, _, _, msg in messages if topic == '/tactex/contact_cloud']
+    return clouds[-1]
+
+
+@pytest.fixture(scope='module')
+def short_run(tmp_path_factory):
+    from conftest import tactex
+    out = tmp_path_factory.mktemp('explore')
+    result = tactex('explore', '--object', 'box', '--sim-time', '4', '--seed', '3', '--bag', str(out / 'bag'),
+                    '--summary', str(out / 'summary.json'), '--no-progress')
+    assert result.returncode == 0, result.stderr + result.stdout
+    return out, json.loads((out / 'summary.json').read_text())
+
+
+def test_summary_has_every_field(short_run):
+    _, summary = short_run
+    for key in ('object', 'seed', 'sim_time_s', 'wall_time_s', 'real_time_factor', 'contacts', 'coverage_5mm',
+                'coverage_10mm', 'chamfer_contacts_to_surface_mm', 'bag', 'topics', 'object_mesh', 'object_scale',
+                'object_pose'):
+        assert key in summary
+    assert summary['sim_time_s'] == pytest.approx(4.0)
+    assert summary['contacts'] > 0
+    assert 0.0 < summary['coverage_5mm'] <= summary['coverage_10mm'] <= 1.0
+    assert summary['chamfer_contacts_to_surface_mm'] < 3.0  # contacts lie on the true surface
+    assert Path(summary['object_mesh']).is_file()
+
+
+def test_bag_reads_back_with_rosbags_and_mcap(short_run):
+    out, summary = short_run
+    bag = out / 'bag'
+    via_rosbags = list(read_messages_rosbags(bag))
+    via_mcap = list(read_messages_mcap(bag))
+    assert len(via_rosbags) == len(via_mcap) > 0
+    topics = {topic for topic, *_ in via_rosbags}
+    assert GRAPH_TOPICS <= topics
+    assert {topic for topic, *_ in via_mcap} == topics
+    for topic in GRAPH_TOPICS:
+        assert summary['topics'][topic] > 0
+    # custom types decode through both readers with their full definitions
+    rosbags_contacts = [m for t, _, _, m in via_rosbags if t == '/tactex/contacts']
+    mcap_contacts = [m for t, _, _, m in via_mcap if t == '/tactex/contacts']
+    assert len(rosbags_contacts) == len(mcap_contacts) == summary['steps'] + 1
+    assert [c.sensor for c in rosbags_contacts[-1].contacts] == [c.sensor for c in mcap_contacts[-1].contacts]
+    # the last cloud in the bag is the set the summary scored
+    cloud = final_cloud(via_rosbags)
+    assert cloud.width == summary['contacts']
+
+
+def test_missing_object_file_is_one_line_and_exit_2(run_tactex):
+    result = run_tactex('explore', '--object', '/nonexistent.obj', '--no-progress', timeout=60)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and '/nonexistent.obj' in lines[0]
+
+
+def test_bad_arguments_exit_2(run_tactex):
+    result = run_tactex('explore', '--sim-time', '-3', timeout=60)
+    assert result.returncode == 2 and 'sim-time' in result.stderr
+
+
+def _session_processes(session_id):
+    """Processes still alive in the given session (the CLI and every node it started)."""
+    out = subprocess.run(['ps', '-eo', 'pid=,sid=,args='], capture_output=True, text=True).stdout
+    return [line for line in out.splitlines() if int(line.split()[1]) == session_id]
+
+
+def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path):
+    bag = tmp_path / 'bag'
+    env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', 'sphere',
+                            '--sim-time', '600', '--bag', str(bag), '--no-progress'],
+                           env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 90
+    while not (bag / 'metadata.yaml').exists() and not any(bag.glob('*.mcap')) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    time.sleep(4.0)  # let the exploration run
+    os.killpg(cli.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole foreground group
+    _, stderr = cli.communicate(timeout=60)
+    assert cli.returncode == 130, stderr
+    time.sleep(0.5)
+    assert _session_processes(cli.pid) == []
+    messages = list(read_messages_rosbags(bag))
+    assert len(messages) == len(list(read_messages_mcap(bag))) > 0
+
+
+@pytest.mark.slow
+def test_receiver_acceptance_and_determinism(tmp_path, run_tactex):
+    """Issue 2 acceptance: 60 s on the receiver, seed 1, twice."""
+    clouds = []
+    for attempt in range(2):
+        result = run_tactex('explore', '--object', 'receiver', '--sim-time', '60', '--seed', '1', '--bag',
+                            str(tmp_path / f'bag{attempt}'), '--summary', str(tmp_path / f's{attempt}.json'),
+                            '--no-progress', timeout=900)
+        assert result.returncode == 0, result.stderr
+        summary = json.loads((tmp_path / f's{attempt}.json').read_text())
+        assert summary['contacts'] >= 300
+        assert summary['coverage_10mm'] >= 0.5
+        assert summary['real_time_factor'] >= 3.0
+        clouds.append(cloud_from_msg(final_cloud(read_messages_rosbags(tmp_path / f'bag{attempt}'))))
+    for first, second in zip(*clouds):
+        np.testing.assert_array_equal(first, second)
