@@ -17,7 +17,7 @@ def tactex(*args, timeout=600, **popen):
                           timeout=timeout, env=env, cwd=REPO, **popen)
 
 
-@pytest.fixture
+@pytest.fixture(scope='session')
 def run_tactex():
     """The `tactex` runner."""
     return tactex

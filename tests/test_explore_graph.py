@@ -26,10 +26,9 @@ def final_cloud(messages):
 
 
 @pytest.fixture(scope='module')
-def short_run(tmp_path_factory):
-    from conftest import tactex
+def short_run(tmp_path_factory, run_tactex):
     out = tmp_path_factory.mktemp('explore')
-    result = tactex('explore', '--object', 'box', '--sim-time', '4', '--seed', '3', '--bag', str(out / 'bag'),
+    result = run_tactex('explore', '--object', 'box', '--sim-time', '4', '--seed', '3', '--bag', str(out / 'bag'),
                     '--summary', str(out / 'summary.json'), '--no-progress')
     assert result.returncode == 0, result.stderr + result.stdout
     return out, json.loads((out / 'summary.json').read_text())

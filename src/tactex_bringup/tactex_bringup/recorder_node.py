@@ -1,7 +1,7 @@
 """Bag recorder node: subscribes to every selected topic as it appears and writes the raw CDR to an MCAP bag."""
 
 import importlib
-import time
+import signal
 from functools import partial
 
 from rclpy.clock import Clock, ClockType
@@ -99,14 +99,18 @@ class Recorder(Node):
                                f'{qos.durability.name.lower()}')
 
     def _on_message(self, topic, data):
-        # Sim time once /clock runs; before the first /clock message now() is 0.
-        stamp = self.get_clock().now().nanoseconds or time.time_ns()
-        self._bag.write(topic, stamp, data)
+        # The node clock: sim time with use_sim_time (0 until the first /clock, which is sim time 0 of a
+        # tactex run), else the system clock, as `ros2 bag record --use-sim-time` does.
+        self._bag.write(topic, self.get_clock().now().nanoseconds, data)
 
     def destroy_node(self):
         """Finalise the bag (summary, metadata.yaml), then destroy the node."""
         summary = None
         if self._bag is not None:
+            # A second Ctrl-C (a terminal signals the whole process group, then the orchestrator stops its
+            # children) must not interrupt writing the summary and metadata.yaml.
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
             try:
                 drained = self._drain()
             finally:
