@@ -11,6 +11,11 @@ python_bin="${PYTHON:-python3.11}"
 command -v "$python_bin" >/dev/null || python_bin=python3
 stamps="$venv/.tactex-stamps"
 
+# One bootstrap at a time per checkout (parallel `make` invocations share the venv).
+mkdir -p build
+exec 9>build/.setup.lock
+flock 9
+
 stamp_ok() {  # stamp_ok NAME HASH: true when stage NAME last ran with inputs hashing to HASH
   [ -f "$stamps/$1" ] && [ "$(cat "$stamps/$1")" = "$2" ]
 }
@@ -46,7 +51,7 @@ fi
 if ! stamp_ok cmake-fix "$req_hash"; then
   py_include=$("$venv/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
   np_include=$("$venv/bin/python" -c 'import numpy; print(numpy.get_include())')
-  grep -rl --include='*.cmake' -e /opt/python/cp311-cp311 "$venv/share" 2>/dev/null | while read -r f; do
+  { grep -rl --include='*.cmake' -e /opt/python/cp311-cp311 "$venv/share" 2>/dev/null || true; } | while read -r f; do
     sed -i -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$np_include#g" \
            -e "s#/opt/python/cp311-cp311/include/python3.11#$py_include#g" "$f"
   done
@@ -74,6 +79,7 @@ if ! stamp_ok python-packages "$py_hash"; then
   echo "setup: installing the tactex Python packages (editable)"
   args=()
   for p in "${py_pkgs[@]}"; do args+=(-e "src/$p"); done
-  "$venv/bin/python" -m pip install -q --no-deps --no-build-isolation "${args[@]}"
+  "$venv/bin/python" -m pip install -q --no-deps --no-build-isolation "${args[@]}" >build/pip-editable.log 2>&1 \
+    || { cat build/pip-editable.log; exit 1; }
   stamp_set python-packages "$py_hash"
 fi
