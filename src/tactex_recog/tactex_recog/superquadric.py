@@ -1,0 +1,263 @@
+"""Superquadric recovery from a sparse oriented point set (paper section 5, after Solina & Bajcsy, Jaklič).
+
+The fit is hybrid as in the paper: a global search (scipy ``differential_evolution`` standing in for the
+genetic algorithm) inside bounds taken from the point set finds the basin of the minimum, then
+``least_squares`` with a robust loss refines it. The residual is the radial Euclidean distance of each point
+to the surface (Jaklič et al.), which unlike the raw inside–outside value F does not favour large models;
+when normals are given, the angle between each measured normal and the model's normal (the gradient of F)
+is added, which pins the hidden side of a half-view point set.
+
+Parameter vector ``x`` (11 values): sizes a1 a2 a3 [m], exponents ε1 ε2, centre tx ty tz [m], rotation
+vector rx ry rz [rad] (local-to-world).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.optimize import differential_evolution, least_squares
+from scipy.spatial.transform import Rotation
+
+EPSILON_BOUNDS = (0.1, 1.9)
+MIN_POINTS = 11  # one more than the parameters, or least squares is under-determined
+_NORMAL_WEIGHT = 0.002  # metres of radial error that one radian of normal error counts as
+
+
+@dataclass(frozen=True)
+class Superquadric:
+    """A superquadric: sizes a1..a3 [m], shape exponents ε1 (z profile) and ε2 (xy section), pose."""
+
+    sizes: tuple
+    epsilons: tuple
+    center: tuple
+    rotation: tuple  # quaternion xyzw, local to world
+
+    @classmethod
+    def from_vector(cls, x):
+        """Build from the 11-value parameter vector used by the optimiser."""
+        x = np.asarray(x, dtype=float)
+        return cls(tuple(x[0:3]), tuple(x[3:5]), tuple(x[5:8]), tuple(Rotation.from_rotvec(x[8:11]).as_quat()))
+
+    def vector(self):
+        """The 11-value parameter vector (sizes, exponents, centre, rotation vector)."""
+        return np.concatenate([self.sizes, self.epsilons, self.center,
+                               Rotation.from_quat(self.rotation).as_rotvec()])
+
+    def to_local(self, points):
+        """World points (N×3) in the superquadric frame."""
+        matrix = Rotation.from_quat(self.rotation).as_matrix()
+        return (np.asarray(points, dtype=float) - self.center) @ matrix
+
+    def inside_outside(self, points):
+        """F(p): < 1 inside, 1 on the surface, > 1 outside."""
+        return _inside_outside(self.to_local(points), np.asarray(self.sizes), *self.epsilons)
+
+    def radial_distance(self, points):
+        """Distance of each point to the surface along the ray from the centre [m]."""
+        return _radial_distance(self.to_local(points), np.asarray(self.sizes), *self.epsilons)
+
+    def normals(self, points):
+        """Unit outward model normals (normalised gradient of F) at world points."""
+        local = self.to_local(points)
+        gradient = _gradient(local, np.asarray(self.sizes), *self.epsilons)
+        gradient /= np.maximum(np.linalg.norm(gradient, axis=1, keepdims=True), 1e-300)
+        return gradient @ Rotation.from_quat(self.rotation).as_matrix().T
+
+    def mesh(self, resolution=48):
+        """Closed triangle mesh of the surface (parametric η × ω grid), in world coordinates."""
+        eta = np.linspace(-np.pi / 2, np.pi / 2, resolution + 1)
+        omega = np.linspace(-np.pi, np.pi, 2 * resolution, endpoint=False)
+        eta, omega = np.meshgrid(eta, omega, indexing='ij')
+        e1, e2 = self.epsilons
+        a1, a2, a3 = self.sizes
+        local = np.stack([a1 * _signed_power(np.cos(eta), e1) * _signed_power(np.cos(omega), e2),
+                          a2 * _signed_power(np.cos(eta), e1) * _signed_power(np.sin(omega), e2),
+                          a3 * _signed_power(np.sin(eta), e1)], axis=-1)
+        rows, cols = eta.shape
+        vertices = local.reshape(-1, 3)
+        index = np.arange(rows * cols).reshape(rows, cols)
+        nxt = np.roll(index, -1, axis=1)
+        quads = np.stack([index[:-1], index[1:], nxt[1:], nxt[:-1]], axis=-1).reshape(-1, 4)
+        faces = np.concatenate([quads[:, [0, 2, 1]], quads[:, [0, 3, 2]]])
+        mesh = trimesh.Trimesh(vertices, faces, process=True)  # merges the pole vertices
+        mesh.update_faces(mesh.nondegenerate_faces())
+        mesh.remove_unreferenced_vertices()
+        matrix = np.eye(4)
+        matrix[:3, :3] = Rotation.from_quat(self.rotation).as_matrix()
+        matrix[:3, 3] = self.center
+        mesh.apply_transform(matrix)
+        trimesh.repair.fix_normals(mesh)
+        return mesh
+
+
+@dataclass(frozen=True)
+class SuperquadricFit:
+    """Result of :func:`fit_superquadric`: the model, mean radial error of the inliers [m], inlier fraction."""
+
+    model: Superquadric
+    error: float
+    inlier_fraction: float
+    evaluations: int
+
+
+def _signed_power(value, exponent):
+    return np.sign(value) * np.abs(value) ** exponent
+
+
+def _inside_outside(local, sizes, e1, e2):
+    q = np.abs(local) / sizes
+    xy = q[..., 0] ** (2.0 / e2) + q[..., 1] ** (2.0 / e2)
+    return xy ** (e2 / e1) + q[..., 2] ** (2.0 / e1)
+
+
+def _radial_distance(local, sizes, e1, e2):
+    f = np.maximum(_inside_outside(local, sizes, e1, e2), 1e-300)
+    return np.linalg.norm(local, axis=-1) * np.abs(1.0 - f ** (-e1 / 2.0))
+
+
+def _gradient(local, sizes, e1, e2):
+    q = np.maximum(np.abs(local) / sizes, 1e-12)
+    sign = np.sign(local)
+    xy = q[:, 0] ** (2.0 / e2) + q[:, 1] ** (2.0 / e2)
+    common = (2.0 / e1) * xy ** (e2 / e1 - 1.0)
+    return np.stack([common * q[:, 0] ** (2.0 / e2 - 1.0) * sign[:, 0] / sizes[0],
+                     common * q[:, 1] ** (2.0 / e2 - 1.0) * sign[:, 1] / sizes[1],
+                     (2.0 / e1) * q[:, 2] ** (2.0 / e1 - 1.0) * sign[:, 2] / sizes[2]], axis=1)
+
+
+def _population_cost(population, points, normals, cap):
+    """Truncated radial (+ normal) cost of every candidate column of ``population`` (11×M) at once."""
+    x = population.T
+    matrices = Rotation.from_rotvec(x[:, 8:11]).as_matrix()           # M×3×3
+    local = np.einsum('nj,mjk->mnk', points, matrices) - np.einsum('mj,mjk->mk', x[:, 5:8], matrices)[:, None]
+    sizes = x[:, None, 0:3]
+    e1, e2 = x[:, None, 3], x[:, None, 4]
+    q = np.abs(local) / sizes
+    xy = q[..., 0] ** (2.0 / e2) + q[..., 1] ** (2.0 / e2)
+    f = np.maximum(xy ** (e2 / e1) + q[..., 2] ** (2.0 / e1), 1e-300)
+    radial = np.linalg.norm(local, axis=-1) * np.abs(1.0 - f ** (-e1 / 2.0))
+    cost = np.minimum(radial, cap)
+    if normals is not None:
+        # Outward direction of the model is the sign of the local coordinates weighted like the gradient;
+        # the cheap proxy q**(2/e-1) keeps the search fast, refinement uses the exact gradient.
+        g = np.stack([q[..., 0] ** (2.0 / e2 - 1.0) / sizes[..., 0],
+                      q[..., 1] ** (2.0 / e2 - 1.0) / sizes[..., 1],
+                      q[..., 2] ** (2.0 / e1 - 1.0) / sizes[..., 2]], axis=-1) * np.sign(local)
+        g /= np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-300)
+        local_normals = np.einsum('nj,mjk->mnk', normals, matrices)
+        angle = np.linalg.norm(g - local_normals, axis=-1)
+        cost = cost + np.minimum(_NORMAL_WEIGHT * angle, cap)
+    return cost.mean(axis=1)
+
+
+def _residuals(x, points, normals):
+    model_local = (points - x[5:8]) @ Rotation.from_rotvec(x[8:11]).as_matrix()
+    radial = _radial_distance(model_local, x[0:3], x[3], x[4])
+    if normals is None:
+        return radial
+    gradient = _gradient(model_local, x[0:3], x[3], x[4])
+    gradient /= np.maximum(np.linalg.norm(gradient, axis=1, keepdims=True), 1e-300)
+    local_normals = normals @ Rotation.from_rotvec(x[8:11]).as_matrix()
+    return np.concatenate([radial, _NORMAL_WEIGHT * np.linalg.norm(gradient - local_normals, axis=1)])
+
+
+def search_bounds(points):
+    """Bounds of the global search, from the point set: sizes up to the extent, centre within the box grown by
+    half the extent (a half view hides the centre behind the surface), any rotation."""
+    lower, upper = points.min(axis=0), points.max(axis=0)
+    extent = float(np.max(upper - lower))
+    size_bounds = [(0.02 * extent, 1.0 * extent)] * 3
+    center_bounds = [(lo - 0.5 * extent, hi + 0.5 * extent) for lo, hi in zip(lower, upper)]
+    return size_bounds + [EPSILON_BOUNDS] * 2 + center_bounds + [(-np.pi, np.pi)] * 3
+
+
+def _normal_center(points, normals):
+    """Least-squares meeting point of the lines along the (inward) normals: the centre of a convex shape."""
+    projector = np.eye(3)[None] - normals[:, :, None] * normals[:, None, :]
+    matrix, vector = projector.sum(axis=0), np.einsum('nij,nj->i', projector, points)
+    if np.linalg.cond(matrix) > 1e6:
+        return points.mean(axis=0)
+    return np.linalg.solve(matrix, vector)
+
+
+def _initial_guesses(points, normals, bounds):
+    """Moment-based guesses (PCA axes about the centroid and about the normals' meeting point)."""
+    centers = [points.mean(axis=0)]
+    if normals is not None:
+        centers.append(_normal_center(points, normals))
+    guesses = []
+    for center in centers:
+        center = np.clip(center, [b[0] for b in bounds[5:8]], [b[1] for b in bounds[5:8]])
+        _, _, axes = np.linalg.svd(points - center, full_matrices=False)
+        axes = axes.T
+        if np.linalg.det(axes) < 0:
+            axes[:, 2] *= -1.0
+        local = (points - center) @ axes
+        sizes = np.clip(np.abs(local).max(axis=0), bounds[0][0], bounds[0][1])
+        rotvec = Rotation.from_matrix(axes).as_rotvec()
+        guesses.append(np.concatenate([sizes, [1.0, 1.0], center, rotvec]))
+    return guesses
+
+
+def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_generations=60, popsize=8):
+    """Fit a superquadric to ``points`` (N×3 [m]), optionally using outward unit ``normals`` (N×3).
+
+    ``outlier_scale`` [m] is the soft threshold of the robust loss (default 1.5 % of the point set's
+    extent). Deterministic for a given ``seed``. Raises ValueError for too few or non-finite points.
+    Returns a :class:`SuperquadricFit`; its ``error`` is the mean radial distance of the inliers (points
+    within 3 × outlier_scale of the model).
+    """
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f'points must be N×3, got shape {points.shape}')
+    if len(points) < MIN_POINTS:
+        raise ValueError(f'a superquadric fit needs at least {MIN_POINTS} points, got {len(points)}')
+    if not np.all(np.isfinite(points)):
+        raise ValueError('points contain NaN or infinite values')
+    if normals is not None:
+        normals = np.asarray(normals, dtype=float)
+        if normals.shape != points.shape or not np.all(np.isfinite(normals)):
+            raise ValueError('normals must be finite and of the same shape as points')
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        if np.any(length < 1e-9):
+            raise ValueError('normals contain zero vectors')
+        normals = normals / length
+    extent = float(np.max(np.ptp(points, axis=0)))
+    if extent <= 0.0:
+        raise ValueError('points are all identical')
+    scale = outlier_scale if outlier_scale is not None else 0.015 * extent
+
+    bounds = search_bounds(points)
+    rng = np.random.default_rng(seed)
+    guesses = _initial_guesses(points, normals, bounds)
+    lower, upper = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    population = lower + rng.random((popsize * len(bounds), len(bounds))) * (upper - lower)
+    population[:len(guesses)] = np.clip(guesses, lower, upper)
+    # The search sees at most 120 points: enough to locate the basin, and it keeps the fit fast.
+    subset = rng.choice(len(points), size=min(len(points), 120), replace=False)
+    search = differential_evolution(
+        _population_cost, bounds, args=(points[subset], None if normals is None else normals[subset], 4 * scale),
+        init=population, maxiter=max_generations, tol=1e-4, mutation=(0.5, 1.0), recombination=0.9,
+        rng=np.random.default_rng(seed), polish=False, vectorized=True, updating='deferred')
+
+    refined = least_squares(_residuals, search.x, args=(points, normals), bounds=(lower, upper),
+                            loss='soft_l1', f_scale=scale, x_scale='jac', max_nfev=200)
+    model = Superquadric.from_vector(refined.x)
+    radial = model.radial_distance(points)
+    inliers = radial < 3.0 * scale
+    error = float(radial[inliers].mean()) if np.any(inliers) else float(radial.mean())
+    return SuperquadricFit(model=model, error=error, inlier_fraction=float(inliers.mean()),
+                           evaluations=int(search.nfev + refined.nfev))
+
+
+def sample_surface(model, count, rng):
+    """Area-uniform samples of a superquadric surface with exact outward normals (for tests and benchmarks)."""
+    mesh = model.mesh(resolution=96)
+    points, _ = trimesh.sample.sample_surface(mesh, count, seed=int(rng.integers(2**31)))
+    # Project back onto the exact surface along the ray from the centre: removes the facet chord error.
+    local = model.to_local(points)
+    f = _inside_outside(local, np.asarray(model.sizes), *model.epsilons)
+    local *= f[:, None] ** (-model.epsilons[0] / 2.0)
+    matrix = Rotation.from_quat(model.rotation).as_matrix()
+    points = local @ matrix.T + model.center
+    return points, model.normals(points)
