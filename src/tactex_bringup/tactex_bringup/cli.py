@@ -43,7 +43,8 @@ def build_parser():
     explore.add_argument('--size', type=_positive, help='rescale so the largest extent is SIZE metres')
     explore.add_argument('--sim-time', type=_positive, default=60.0, help='simulated exploration time [s]')
     explore.add_argument('--seed', type=_seed, default=1)
-    explore.add_argument('--strategy', default='dpf', help='exploration strategy (dpf)')
+    explore.add_argument('--strategy', default='dpf+refine', choices=('dpf', 'dpf+refine', 'random'),
+                         help='exploration strategy (default dpf+refine)')
     explore.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
     explore.add_argument('--summary', help='also write the summary JSON here')
     explore.add_argument('--realtime', action='store_true', help='pace the simulation to the wall clock')

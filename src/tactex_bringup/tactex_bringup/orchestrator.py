@@ -58,7 +58,7 @@ class ExploreOptions:
     bag: str | None = None
     summary: str | None = None
     realtime: bool = False
-    strategy: str = 'dpf'
+    strategy: str = 'dpf+refine'
     namespace: str = '/tactex'
     params_file: str | None = None
     discovery_range: str = 'LOCALHOST'
@@ -291,7 +291,10 @@ def summarize(run, result, wall_time, total_wall_time):
         'contact_readings': int(result.contact_readings),
         'attractive_sources_left': int(result.attractive_sources_left),
         'repulsive_sources': int(result.repulsive_sources),
-        'reconfigurations': {'small': int(result.small_reconfigurations), 'large': int(result.large_reconfigurations)},
+        'reconfigurations': {'small': int(result.small_reconfigurations), 'large': int(result.large_reconfigurations),
+                             'small_times_s': [round(t, 3) for t in result.small_reconfiguration_times],
+                             'large_times_s': [round(t, 3) for t in result.large_reconfiguration_times]},
+        'coverage_estimate': round(float(result.coverage_estimate), 6),
         **{k: (round(float(v), 6) if v == v else None) for k, v in metrics.items()},
         'object_mesh': str(scene.mesh_path), 'object_scale': float(scene.scale),
         'object_pose': {'position': [float(v) for v in scene.position],

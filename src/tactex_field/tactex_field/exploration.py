@@ -1,12 +1,24 @@
-"""One exploration run: the field, its budget and the per-step update (pure; no ROS)."""
+"""One exploration run: strategy, field, reconfiguration, refinement and budget, step by step (pure; no ROS).
+
+Strategies:
+- ``dpf``: the dynamic potential field of the paper's section 3 with its reconfiguration observer.
+- ``dpf+refine``: ``dpf`` plus the paper's improvements: attractive sources at the centres of the largest
+  faces of a periodic triangulation, and eight attractive charges around every isolated contact.
+- ``random``: the baseline: all RCPs head for one random target in the exploration space at a time (same
+  hand, controller, speed limit and budget); a new target when an RCP reaches it, touches the object, or
+  after a timeout.
+Each improvement can be switched off alone (``ExplorationConfig``) for ablation.
+"""
 
 from dataclasses import dataclass
 
 import numpy as np
 
 from tactex_field.potential_field import DynamicPotentialField, ObjectEstimate, grid_sources, tangential
+from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
+from tactex_field.refinement import coverage_estimate, cube_corners, largest_face_centres
 
-STRATEGIES = ('dpf',)
+STRATEGIES = ('dpf', 'dpf+refine', 'random')
 
 
 @dataclass(frozen=True)
@@ -16,6 +28,23 @@ class EstimateNoise:
     position: float = 0.01      # [m]
     orientation: float = 0.05   # [rad]
     size: float = 0.1           # relative
+
+
+@dataclass(frozen=True)
+class ExplorationConfig:
+    """Switches and tunables of the strategies (times in s of sim time, lengths in m)."""
+
+    reconfiguration: bool = True       # dpf, dpf+refine
+    refinement: bool = True            # dpf+refine
+    isolated_contacts: bool = True     # dpf+refine
+    refine_period: float = 2.0
+    refine_faces: int = 10
+    isolation_radius: float = 0.02     # a contact with no other contact this close is isolated
+    isolation_half_edge: float = 0.012  # half-edge of the cube of charges around it
+    coverage_radius: float = 0.01      # hull points this close to a contact count as explored (estimate)
+    coverage_target: float = 0.0       # end when the coverage estimate reaches this (0: never)
+    random_target_timeout: float = 2.0
+    random_reach_radius: float = 0.015
 
 
 def validate_goal(budget, strategy, center, orientation, size):
@@ -35,35 +64,90 @@ def validate_goal(budget, strategy, center, orientation, size):
 
 
 class Exploration:
-    """Runs the dynamic potential field for one goal: sources from a noisy estimate, then step by step."""
+    """Runs one goal: sources from a noisy estimate, then one ``step`` per control step."""
 
-    def __init__(self, estimate, budget_ns, seed, config, noise=EstimateNoise()):
-        rng = np.random.default_rng(seed)
-        self.estimate = estimate.corrupted(rng, noise.position, noise.orientation, noise.size)
-        self.field = DynamicPotentialField(grid_sources(self.estimate, config.grid_spacing, config.grid_margin), config)
+    def __init__(self, estimate, budget_ns, seed, strategy, field_config, config=ExplorationConfig(),
+                 noise=EstimateNoise(), reconfiguration=ReconfigurationConfig()):
+        self._rng = np.random.default_rng(seed)
+        self.strategy = strategy
+        self.config = config
+        self.estimate = estimate.corrupted(self._rng, noise.position, noise.orientation, noise.size)
+        self._grid = grid_sources(self.estimate, field_config.grid_spacing, field_config.grid_margin)
+        self.field = DynamicPotentialField(self._grid, field_config)
+        self.observer = ReconfigurationObserver(reconfiguration)
+        self._use_observer = config.reconfiguration and strategy != 'random'
+        self._refine = strategy == 'dpf+refine' and config.refinement
+        self._isolated = strategy == 'dpf+refine' and config.isolated_contacts
         self.budget_ns = int(budget_ns)
         self.start_ns = None
         self.steps = 0
         self.contact_readings = 0
+        self.coverage = 0.0
+        self._progress = 0
+        self._home = None
+        self._next_refine = config.refine_period
+        self._target = None
+        self._target_since = 0.0
 
     def elapsed_ns(self, stamp_ns):
         """Sim time since the first step of this run."""
         return 0 if self.start_ns is None else stamp_ns - self.start_ns
 
     def termination(self, stamp_ns):
-        """'time_budget', 'no_attractive_sources' or '' (keep exploring) at the step stamped ``stamp_ns``."""
+        """'time_budget', 'no_attractive_sources', 'coverage_target' or '' (keep exploring)."""
         if self.start_ns is not None and self.elapsed_ns(stamp_ns) >= self.budget_ns:
             return 'time_budget'
         if len(self.field.attractive) == 0:
             return 'no_attractive_sources'
+        if 0.0 < self.config.coverage_target <= self.coverage:
+            return 'coverage_target'
         return ''
 
-    def step(self, stamp_ns, rcp_positions, rcp_in_contact, rcp_normals, contact_positions):
-        """Update the field with one step's observations and return the RCP velocity targets (n×3)."""
+    def step(self, stamp_ns, rcp_positions, rcp_speeds, tcp_speed, rcp_in_contact, rcp_normals, contact_positions):
+        """Update with one step's observations; return (RCP velocity targets n×3, go_home flag)."""
         if self.start_ns is None:
             self.start_ns = stamp_ns
+            self._home = np.array(rcp_positions, dtype=float)
+        t = self.elapsed_ns(stamp_ns) / 1e9
         self.steps += 1
         self.contact_readings += len(contact_positions)
-        self.field.observe(rcp_positions, rcp_in_contact, contact_positions)
-        velocities = self.field.velocities(rcp_positions)
-        return tangential(velocities, rcp_normals, rcp_in_contact)
+        deleted, inserted = self.field.observe(rcp_positions, rcp_in_contact, contact_positions)
+        self._progress += deleted + len(inserted)
+        if self._isolated:
+            self._charge_isolated(inserted)
+        if t >= self._next_refine:
+            self._next_refine += self.config.refine_period
+            self.coverage = coverage_estimate(self.field.repulsive, self.config.coverage_radius, self._rng)
+            if self._refine:
+                self.field.add_attractive(largest_face_centres(self.field.repulsive, self.config.refine_faces))
+        if self.strategy == 'random':
+            return tangential(self._random_velocities(t, rcp_positions, rcp_in_contact), rcp_normals,
+                              rcp_in_contact), False
+        mode = NONE
+        if self._use_observer:
+            home_distance = float(np.max(np.linalg.norm(np.asarray(rcp_positions) - self._home, axis=1)))
+            mode = self.observer.update(t, tcp_speed, float(np.mean(rcp_speeds)), self._progress, home_distance)
+        if mode == LARGE:
+            return np.zeros_like(np.asarray(rcp_positions, dtype=float)), True
+        velocities = self.field.velocities(rcp_positions, invert_attractive=mode == SMALL)
+        return tangential(velocities, rcp_normals, rcp_in_contact), False
+
+    def _charge_isolated(self, inserted):
+        """Eight attractive charges around each new contact that has no other contact nearby."""
+        repulsive = self.field.repulsive
+        for contact in inserted:
+            distances = np.linalg.norm(repulsive - contact, axis=1)
+            if np.sum(distances < self.config.isolation_radius) <= 1:  # only itself
+                self.field.add_attractive(cube_corners(contact, self.config.isolation_half_edge))
+
+    def _random_velocities(self, t, rcp_positions, rcp_in_contact):
+        positions = np.asarray(rcp_positions, dtype=float)
+        reached = self._target is not None and (
+            np.any(np.linalg.norm(positions - self._target, axis=1) < self.config.random_reach_radius)
+            or np.any(rcp_in_contact) or t - self._target_since >= self.config.random_target_timeout)
+        if self._target is None or reached:
+            self._target = self._grid[self._rng.integers(len(self._grid))]
+            self._target_since = t
+        heading = self._target - positions  # straight for the target at the speed limit
+        distance = np.maximum(np.linalg.norm(heading, axis=1, keepdims=True), 1e-9)
+        return self.field.config.max_speed * heading / distance

@@ -18,8 +18,9 @@ from tactex_common.conversions import ns_from_time, point, time_from_ns, vector3
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
-from tactex_field.exploration import EstimateNoise, Exploration, validate_goal
+from tactex_field.exploration import STRATEGIES, EstimateNoise, Exploration, ExplorationConfig, validate_goal
 from tactex_field.potential_field import FieldConfig, ObjectEstimate
+from tactex_field.reconfiguration import ReconfigurationConfig
 from tactex_interfaces.action import Explore
 from tactex_interfaces.msg import (ExplorationStatus, RcpStateArray, RcpTarget, RcpTargetArray,
                                    TactileContactArray)
@@ -36,6 +37,39 @@ FIELD_DESCRIPTIONS = {
     'explored_radius': 'An attractive source this close to a contact is deleted [m].',
     'repulsive_spacing': 'No repulsive source is inserted this close to another [m].',
 }
+EXPLORATION_DESCRIPTIONS = {
+    'reconfiguration': 'Run the reconfiguration observer (dpf, dpf+refine).',
+    'refinement': 'Add sources at the largest faces of the periodic triangulation (dpf+refine).',
+    'isolated_contacts': 'Surround isolated contacts with eight attractive charges (dpf+refine).',
+    'refine_period': 'Sim time between triangulations [s].',
+    'refine_faces': 'Attractive sources added per triangulation (largest faces).',
+    'isolation_radius': 'A contact with no other contact this close is isolated [m].',
+    'isolation_half_edge': 'Half-edge of the cube of charges around an isolated contact [m].',
+    'coverage_radius': 'Hull points this close to a contact count as explored in the coverage estimate [m].',
+    'coverage_target': 'End the exploration when the coverage estimate reaches this (0: never).',
+    'random_target_timeout': 'random strategy: sim time before a new target [s].',
+    'random_reach_radius': 'random strategy: a target this close to an RCP is reached [m].',
+}
+RECONFIGURATION_DESCRIPTIONS = {
+    'tcp_speed_threshold': 'The robot is stuck when the TCP is slower than this [m/s] ...',
+    'rcp_speed_threshold': '... and the mean RCP speed is below this [m/s] ...',
+    'window': '... for this long [s].',
+    'small_duration': 'How long a small reconfiguration inverts the attractive sources [s].',
+    'small_attempts': 'Small reconfigurations in a row without progress before a large one.',
+    'large_timeout': 'Longest joint-space return of a large reconfiguration [s].',
+    'home_tolerance': 'A large reconfiguration ends when every RCP is this close to its start [m].',
+}
+
+
+def declare_dataclass(node, cls, descriptions, prefix=''):
+    """Declare one parameter per field of the dataclass ``cls`` (defaults from it) and build an instance."""
+    defaults = cls()
+    values = {}
+    for f in fields(cls):
+        default = getattr(defaults, f.name)
+        bounds = {} if isinstance(default, bool) else {'minimum': 0, 'maximum': 1000}
+        values[f.name] = declare(node, prefix + f.name, default, descriptions[f.name], **bounds)
+    return cls(**values)
 
 
 class FieldNode(Node):
@@ -43,10 +77,10 @@ class FieldNode(Node):
 
     def __init__(self):
         super().__init__('field', start_parameter_services=False)
-        defaults = FieldConfig()
-        self._config = FieldConfig(**{
-            f.name: declare(self, f.name, getattr(defaults, f.name), FIELD_DESCRIPTIONS[f.name],
-                            minimum=0.0, maximum=1e3) for f in fields(FieldConfig)})
+        self._config = declare_dataclass(self, FieldConfig, FIELD_DESCRIPTIONS)
+        self._exploration = declare_dataclass(self, ExplorationConfig, EXPLORATION_DESCRIPTIONS)
+        self._reconfiguration = declare_dataclass(self, ReconfigurationConfig, RECONFIGURATION_DESCRIPTIONS,
+                                                  prefix='reconfiguration.')
         if self._config.grid_spacing <= 0.0 or self._config.softening <= 0.0:
             raise ValueError("parameters 'grid_spacing' and 'softening' must be > 0")
         self._noise = EstimateNoise(
@@ -59,7 +93,13 @@ class FieldNode(Node):
         self._rcp_names = declare(self, 'rcp_names', ['thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor',
                                                       'ring_tip_sensor', 'little_tip_sensor', 'palm_sensor'],
                                   'RCPs the field drives; an RCP is in contact when the sensor of the same name is.')
-        self._default_strategy = declare(self, 'default_strategy', 'dpf', 'Strategy of goals that name none.')
+        self._tcp_name = declare(self, 'tcp_name', 'palm_sensor', 'The RCP whose speed is the TCP speed.')
+        self._default_strategy = declare(self, 'default_strategy', 'dpf+refine',
+                                         f'Strategy of goals that name none: {", ".join(STRATEGIES)}.')
+        if self._tcp_name not in self._rcp_names:
+            raise ValueError(f"parameter 'tcp_name' = '{self._tcp_name}' is not one of 'rcp_names'")
+        if self._default_strategy not in STRATEGIES:
+            raise ValueError(f"parameter 'default_strategy' = '{self._default_strategy}' is not one of {STRATEGIES}")
         self._feedback_every = declare(self, 'feedback_every', 5, 'Control steps between action feedback.',
                                        minimum=1, maximum=100000)
         self._status_every = declare(self, 'status_every', 5, 'Control steps between exploration_status messages '
@@ -120,20 +160,25 @@ class FieldNode(Node):
             self.get_logger().error(f'rcp_states lacks the RCPs {missing}; stopping the exploration')
             return self._finish('aborted', stamp_ns, f'rcp_states lacks {missing}')
         positions = np.array([xyz(by_name[n].position) for n in self._rcp_names])
+        speeds = np.array([np.linalg.norm(xyz(by_name[n].velocity)) for n in self._rcp_names])
         touching = {c.sensor: c for c in contacts.contacts if c.in_contact}
         contact_positions = np.array([xyz(c.position) for c in touching.values()]).reshape(-1, 3)
         in_contact = np.array([n in touching for n in self._rcp_names])
         normals = np.array([xyz(touching[n].normal) if n in touching else np.zeros(3) for n in self._rcp_names])
-        velocities = run.step(stamp_ns, positions, in_contact, normals, contact_positions)
+        velocities, go_home = run.step(stamp_ns, positions, speeds, speeds[self._rcp_names.index(self._tcp_name)],
+                                       in_contact, normals, contact_positions)
         header = Header(stamp=states.header.stamp, frame_id=self._frame_id)
-        self._targets_pub.publish(RcpTargetArray(header=header, targets=[
+        mode = RcpTargetArray.HOME if go_home else RcpTargetArray.FIELD
+        self._targets_pub.publish(RcpTargetArray(header=header, mode=mode, targets=[
             RcpTarget(name=n, velocity=vector3(v)) for n, v in zip(self._rcp_names, velocities)]))
         if (run.steps - 1) % self._status_every == 0:
             self._publish_status(ExplorationStatus.EXPLORING, header)
         if run.steps % self._feedback_every == 0:
             self._goal.publish_feedback(Explore.Feedback(
                 sim_time=run.elapsed_ns(stamp_ns) / 1e9, contact_readings=run.contact_readings,
-                attractive_sources=len(run.field.attractive)))
+                attractive_sources=len(run.field.attractive),
+                small_reconfigurations=len(run.observer.small_times),
+                large_reconfigurations=len(run.observer.large_times)))
         if run.steps % self._markers_every == 1:
             self._publish_markers(header)
         return True
@@ -155,7 +200,8 @@ class FieldNode(Node):
             goal_handle.abort()
             return Explore.Result(success=False, message=error)
         estimate = ObjectEstimate(center, orientation, size)
-        self._run = Exploration(estimate, round(goal.sim_time_budget * 1e9), goal.seed, self._config, self._noise)
+        self._run = Exploration(estimate, round(goal.sim_time_budget * 1e9), goal.seed, strategy, self._config,
+                                self._exploration, self._noise, self._reconfiguration)
         self._goal, self._done = goal_handle, Future()
         self.get_logger().info(f'exploring for {goal.sim_time_budget:.1f} s sim time with {strategy}, seed '
                                f'{goal.seed}: {len(self._run.field.attractive)} attractive sources')
@@ -176,7 +222,10 @@ class FieldNode(Node):
             success=reason in ('time_budget', 'no_attractive_sources'), message=message or reason,
             termination=reason, sim_time=run.elapsed_ns(stamp_ns) / 1e9, steps=run.steps,
             contact_readings=run.contact_readings, attractive_sources_left=len(run.field.attractive),
-            repulsive_sources=len(run.field.repulsive))
+            repulsive_sources=len(run.field.repulsive), small_reconfigurations=len(run.observer.small_times),
+            large_reconfigurations=len(run.observer.large_times),
+            small_reconfiguration_times=run.observer.small_times, large_reconfiguration_times=run.observer.large_times,
+            coverage_estimate=run.coverage)
         if reason == 'canceled':
             goal_handle.canceled()
         elif result.success:
@@ -184,7 +233,9 @@ class FieldNode(Node):
         else:
             goal_handle.abort()
         self.get_logger().info(f'exploration finished ({reason}) after {result.sim_time:.2f} s sim time, '
-                               f'{result.steps} steps, {result.repulsive_sources} repulsive sources')
+                               f'{result.steps} steps, {result.repulsive_sources} repulsive sources, '
+                               f'{result.small_reconfigurations} small / {result.large_reconfigurations} large '
+                               'reconfigurations')
         self._run = None
         self._done.set_result(result)
         return False
@@ -193,12 +244,16 @@ class FieldNode(Node):
     def _publish_status(self, state, header):
         run = self._run
         self._status_pub.publish(ExplorationStatus(
-            header=header, state=state, elapsed=run.elapsed_ns(ns_from_time(header.stamp)) / 1e9,
+            header=header, state=state, strategy=run.strategy,
+            elapsed=run.elapsed_ns(ns_from_time(header.stamp)) / 1e9,
             contact_readings=run.contact_readings, attractive_sources=len(run.field.attractive),
-            repulsive_sources=len(run.field.repulsive)))
+            repulsive_sources=len(run.field.repulsive), coverage_estimate=run.coverage,
+            reconfiguration=run.observer.mode, small_reconfiguration_times=run.observer.small_times,
+            large_reconfiguration_times=run.observer.large_times))
 
     def _publish_markers(self, header):
-        field = self._run.field
+        run = self._run
+        field = run.field
         size = self._config.grid_spacing / 4.0
         markers = []
         for marker_id, (namespace, sources, rgb) in enumerate(
@@ -209,6 +264,14 @@ class FieldNode(Node):
             marker.scale = vector3([size, size, size])
             marker.pose.orientation.w = 1.0
             markers.append(marker)
+        times = ', '.join(f'{t:.1f}' for t in run.observer.small_times[-5:])
+        text = Marker(header=header, ns='reconfigurations', id=2, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
+                      text=f'{run.strategy}: small {len(run.observer.small_times)} (last at {times} s), '
+                           f'large {len(run.observer.large_times)}', color=ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0))
+        text.pose.position = point(run.estimate.center + np.array([0.0, 0.0, 0.6 * run.estimate.size[2] + 0.05]))
+        text.pose.orientation.w = 1.0
+        text.scale.z = 0.015
+        markers.append(text)
         self._markers_pub.publish(MarkerArray(markers=markers))
 
 

@@ -77,37 +77,46 @@ class DynamicPotentialField:
         self.attractive = np.asarray(attractive_positions, dtype=float).reshape(-1, 3)
         self.repulsive = np.zeros((0, 3))
 
-    def potential(self, positions):
-        """Phi at each row of ``positions``."""
+    def _charged_sources(self, invert_attractive):
+        c = self.config
+        attractive = c.attractive_charge if invert_attractive else -c.attractive_charge
+        return (self.attractive, attractive), (self.repulsive, c.repulsive_charge)
+
+    def potential(self, positions, invert_attractive=False):
+        """Phi at each row of ``positions`` (attractive sources made repulsive when ``invert_attractive``)."""
         c = self.config
         positions = np.atleast_2d(positions)
         total = np.zeros(len(positions))
-        for sources, charge in ((self.attractive, -c.attractive_charge), (self.repulsive, c.repulsive_charge)):
+        for sources, charge in self._charged_sources(invert_attractive):
             if len(sources):
                 r = np.sqrt(((positions[:, None, :] - sources[None]) ** 2).sum(-1) + c.softening ** 2)
                 total += charge * (1.0 / r).sum(axis=1)
         return total
 
-    def gradient(self, positions):
+    def gradient(self, positions, invert_attractive=False):
         """grad Phi at each row of ``positions`` (analytic)."""
         c = self.config
         positions = np.atleast_2d(positions)
         grad = np.zeros_like(positions, dtype=float)
-        for sources, charge in ((self.attractive, -c.attractive_charge), (self.repulsive, c.repulsive_charge)):
+        for sources, charge in self._charged_sources(invert_attractive):
             if len(sources):
                 diff = positions[:, None, :] - sources[None]
                 r2 = (diff ** 2).sum(-1) + c.softening ** 2
                 grad += -charge * (diff / (r2 ** 1.5)[..., None]).sum(axis=1)
         return grad
 
-    def velocities(self, positions):
+    def velocities(self, positions, invert_attractive=False):
         """v = -k_v grad Phi, each limited to ``max_speed``."""
-        v = -self.config.gain * self.gradient(positions)
+        v = -self.config.gain * self.gradient(positions, invert_attractive)
         speed = np.linalg.norm(v, axis=1, keepdims=True)
         return np.where(speed > self.config.max_speed, v * self.config.max_speed / np.maximum(speed, 1e-12), v)
 
+    def add_attractive(self, positions):
+        """Insert attractive sources."""
+        self.attractive = np.vstack([self.attractive, np.asarray(positions, dtype=float).reshape(-1, 3)])
+
     def observe(self, rcp_positions, rcp_in_contact, contact_positions):
-        """Apply the update rules for one step; return (attractive deleted, repulsive inserted)."""
+        """Apply the update rules for one step; return (number of attractive deleted, inserted repulsive m×3)."""
         c = self.config
         before = len(self.attractive)
         free = np.asarray(rcp_positions, dtype=float).reshape(-1, 3)[~np.asarray(rcp_in_contact, dtype=bool)]
@@ -119,10 +128,10 @@ class DynamicPotentialField:
                     distance = np.linalg.norm(self.attractive[:, None, :] - probes[None], axis=-1)
                     keep &= distance.min(axis=1) >= radius
             self.attractive = self.attractive[keep]
-        inserted = 0
+        inserted = []
         for contact in contacts:
             if len(self.repulsive) and np.min(np.linalg.norm(self.repulsive - contact, axis=1)) < c.repulsive_spacing:
                 continue
             self.repulsive = np.vstack([self.repulsive, contact])
-            inserted += 1
-        return before - len(self.attractive), inserted
+            inserted.append(contact)
+        return before - len(self.attractive), np.array(inserted).reshape(-1, 3)

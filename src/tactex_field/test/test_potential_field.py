@@ -50,10 +50,10 @@ def test_sources_passed_without_contact_are_deleted_and_contacts_insert_repulsiv
     field = DynamicPotentialField([[0.0, 0, 0], [0.1, 0, 0], [0.2, 0, 0]], FieldConfig(deletion_radius=0.02,
                                                                                           explored_radius=0.02))
     deleted, inserted = field.observe([[0.005, 0, 0], [0.1, 0.0, 0]], [False, True], np.zeros((0, 3)))
-    assert (deleted, inserted) == (1, 0)  # only the source near the free RCP goes
+    assert deleted == 1 and len(inserted) == 0  # only the source near the free RCP goes
     np.testing.assert_allclose(field.attractive, [[0.1, 0, 0], [0.2, 0, 0]])
     deleted, inserted = field.observe(np.zeros((0, 3)), np.zeros(0, bool), [[0.19, 0, 0], [0.191, 0, 0]])
-    assert deleted == 1 and inserted == 1  # explored surface clears its source; the second contact is too close
+    assert deleted == 1 and len(inserted) == 1  # explored surface clears its source; the second contact is too close
     assert len(field.repulsive) == 1
 
 
@@ -66,18 +66,18 @@ def test_tangential_removes_only_the_inward_component():
 
 def test_estimate_noise_is_seeded():
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
-    a = Exploration(estimate, 10**9, 7, FieldConfig())
-    b = Exploration(estimate, 10**9, 7, FieldConfig())
-    c = Exploration(estimate, 10**9, 8, FieldConfig())
+    a = Exploration(estimate, 10**9, 7, 'dpf', FieldConfig())
+    b = Exploration(estimate, 10**9, 7, 'dpf', FieldConfig())
+    c = Exploration(estimate, 10**9, 8, 'dpf', FieldConfig())
     np.testing.assert_array_equal(a.field.attractive, b.field.attractive)
     assert not np.array_equal(a.estimate.center, c.estimate.center)
 
 
 def test_exploration_ends_on_the_budget():
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
-    run = Exploration(estimate, 100, 0, FieldConfig())
+    run = Exploration(estimate, 100, 0, 'dpf', FieldConfig())
     assert run.termination(0) == ''
-    run.step(0, np.ones((1, 3)), [False], np.zeros((1, 3)), np.zeros((0, 3)))
+    run.step(0, np.ones((1, 3)), [0.0], 0.0, [False], np.zeros((1, 3)), np.zeros((0, 3)))
     assert run.termination(99) == '' and run.termination(100) == 'time_budget'
 
 

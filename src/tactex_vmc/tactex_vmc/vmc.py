@@ -40,3 +40,9 @@ def joint_velocities(jacobians, rcp_velocities, q, lower, upper, velocity_limit,
     qdot[(q >= upper - config.limit_margin) & (qdot > 0.0)] = 0.0
     limit = config.velocity_scale * np.asarray(velocity_limit, dtype=float)
     return np.clip(qdot, -limit, limit)
+
+
+def homing_velocities(q, q_home, velocity_limit, gain, config=VmcConfig()):
+    """Joint-space return to ``q_home`` (large reconfiguration): qdot = gain (q_home - q), speed-limited."""
+    limit = config.velocity_scale * np.asarray(velocity_limit, dtype=float)
+    return np.clip(gain * (np.asarray(q_home, dtype=float) - np.asarray(q, dtype=float)), -limit, limit)

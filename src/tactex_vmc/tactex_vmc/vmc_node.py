@@ -11,7 +11,7 @@ from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import RcpState, RcpStateArray, RcpTargetArray
 from tactex_vmc.kinematics import HandKinematics
-from tactex_vmc.vmc import VmcConfig, joint_velocities
+from tactex_vmc.vmc import VmcConfig, homing_velocities, joint_velocities
 
 
 class VmcNode(Node):
@@ -28,11 +28,14 @@ class VmcNode(Node):
                                  minimum=0.0, maximum=1.0),
             velocity_scale=declare(self, 'velocity_scale', 1.0, 'Fraction of the URDF velocity limits used.',
                                    minimum=0.0, maximum=1.0))
+        self._home_gain = declare(self, 'home_gain', 2.0, 'Gain of the joint-space return home [1/s].',
+                                  minimum=0.0, maximum=100.0)
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
         if not urdf_path:
             raise ValueError("parameter 'urdf_path' is empty")
         self._kinematics = HandKinematics(urdf_path, self._rcp_frames)
         self._state = None  # (stamp, q, jacobians) of the newest joint_states
+        self._home = None   # the first configuration seen: where a large reconfiguration returns to
         self._states_pub = self.create_publisher(RcpStateArray, 'rcp_states', LOCKSTEP)
         self._commands_pub = self.create_publisher(JointState, 'joint_commands', LOCKSTEP)
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, LOCKSTEP)
@@ -60,6 +63,8 @@ class VmcNode(Node):
         jacobians = k.jacobians(q)
         velocities = np.einsum('nkj,j->nk', jacobians, qdot)
         self._state = (msg.header.stamp, q, jacobians)
+        if self._home is None:
+            self._home = q.copy()
         self._states_pub.publish(RcpStateArray(
             header=Header(stamp=msg.header.stamp, frame_id=self._frame_id),
             rcps=[RcpState(name=n, position=point(p), velocity=vector3(v))
@@ -79,7 +84,10 @@ class VmcNode(Node):
             return
         stamp, q, jacobians = self._state
         k = self._kinematics
-        qdot = joint_velocities(jacobians, values, q, k.lower, k.upper, k.velocity_limit, self._config)
+        if msg.mode == RcpTargetArray.HOME:
+            qdot = homing_velocities(q, self._home, k.velocity_limit, self._home_gain, self._config)
+        else:
+            qdot = joint_velocities(jacobians, values, q, k.lower, k.upper, k.velocity_limit, self._config)
         self._commands_pub.publish(JointState(header=Header(stamp=stamp, frame_id=self._frame_id),
                                               name=list(k.joint_names), velocity=qdot.tolist()))
 

@@ -31,3 +31,9 @@ def test_opposite_targets_cancel_on_a_shared_joint():
     jacobians = np.array([[[1.0], [0], [0]], [[1.0], [0], [0]]])
     qdot = joint_velocities(jacobians, [[0.1, 0, 0], [-0.1, 0, 0]], np.zeros(1), -np.ones(1), np.ones(1), np.ones(1))
     np.testing.assert_allclose(qdot, [0.0], atol=1e-12)
+
+
+def test_homing_moves_toward_home_within_speed_limits():
+    from tactex_vmc.vmc import homing_velocities
+    qdot = homing_velocities(np.array([0.0, 1.0]), np.array([1.0, 0.9]), np.array([0.5, 0.5]), gain=2.0)
+    np.testing.assert_allclose(qdot, [0.5, -0.2])

@@ -1,0 +1,108 @@
+import numpy as np
+import pytest
+
+from tactex_field.exploration import Exploration, ExplorationConfig
+from tactex_field.potential_field import DynamicPotentialField, FieldConfig, ObjectEstimate
+from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
+from tactex_field.refinement import coverage_estimate, cube_corners, largest_face_centres
+
+
+def test_observer_waits_for_the_window_then_escalates_after_ineffective_small_reconfigurations():
+    config = ReconfigurationConfig(window=1.0, small_duration=0.5, small_attempts=2, large_timeout=1.0)
+    observer = ReconfigurationObserver(config)
+    modes = [(t, observer.update(t, 0.0, 0.0, progress=0, home_distance=1.0)) for t in np.arange(0, 12, 0.1)]
+    first_small = next(t for t, m in modes if m == SMALL)
+    assert 0.95 <= first_small <= 1.05  # stuck for the whole window first
+    first_large = next(t for t, m in modes if m == LARGE)
+    # two small ones in a row that gained nothing, then the next detection is a large one
+    assert len([s for s in observer.small_times if s < first_large]) == 2
+    assert observer.large_times and observer.large_times[0] == first_large
+
+
+def test_progress_between_small_reconfigurations_means_escape():
+    observer = ReconfigurationObserver(ReconfigurationConfig(window=0.5, small_duration=0.2, small_attempts=1))
+    progress = 0
+    for t in np.arange(0, 20, 0.05):
+        progress += 1 if observer.mode == SMALL else 0  # every reconfiguration finds something new
+        observer.update(t, 0.0, 0.0, progress, 1.0)
+    assert len(observer.small_times) > 5 and observer.large_times == []
+
+
+def test_moving_robot_is_never_reconfigured():
+    observer = ReconfigurationObserver()
+    assert all(observer.update(t, 0.05, 0.05, 0, 1.0) == NONE for t in np.arange(0, 10, 0.02))
+
+
+def test_large_reconfiguration_ends_at_home():
+    observer = ReconfigurationObserver(ReconfigurationConfig(window=0.1, small_attempts=0, large_timeout=100))
+    assert observer.update(0.0, 0, 0, 0, 1.0) == NONE
+    assert observer.update(0.2, 0, 0, 0, 1.0) == LARGE
+    assert observer.update(0.3, 0, 0, 0, 0.5) == LARGE
+    assert observer.update(0.4, 0, 0, 0, 0.001) == NONE
+
+
+def _pressing_run(attempts):
+    """A fingertip RCP resting on a floor (z = 0.05, outward normal +z) above an attractive source inside
+    the object: the pull points straight into the surface, its tangential part is zero, the RCP is stuck."""
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    run = Exploration(estimate, 10**12, 0, 'dpf', FieldConfig(), ExplorationConfig(),
+                      reconfiguration=ReconfigurationConfig(window=0.5, small_duration=0.5, small_attempts=attempts))
+    run.field = DynamicPotentialField([[0.0, 0.0, 0.0]], FieldConfig(deletion_radius=0.001, explored_radius=0.0))
+    return run
+
+
+def test_small_reconfiguration_lifts_a_pressing_finger_off_the_surface():
+    run = _pressing_run(attempts=3)
+    position, heights = np.array([0.0, 0.0, 0.05]), []
+    for k in range(40):
+        in_contact = position[2] <= 0.05 + 1e-9
+        velocities, home = run.step(k * 40_000_000, position[None], [0.0], 0.0, [in_contact], np.array([[0, 0, 1.0]]),
+                                    np.zeros((0, 3)))
+        position = position + velocities[0] * 0.04
+        position[2] = max(position[2], 0.05)  # the surface stops it
+        heights.append(position[2])
+    first_small = run.observer.small_times[0]
+    assert 0.5 <= first_small <= 0.6
+    stuck = heights[:int(first_small / 0.04)]
+    assert max(stuck) == 0.05  # pressed in place until the observer fired
+    assert max(heights) > 0.05 + 0.003  # the inverted sources pushed it off the surface
+    assert not home
+
+
+def test_large_reconfiguration_after_ineffective_small_ones_sends_the_robot_home():
+    run = _pressing_run(attempts=2)
+    go_home = []
+    for k in range(150):  # a robot that cannot move at all: every small reconfiguration is ineffective
+        _, home = run.step(k * 40_000_000, np.array([[0.0, 0.0, 0.06]]), [0.0], 0.0, [True], np.array([[0, 0, 1.0]]),
+                           np.zeros((0, 3)))
+        go_home.append(home)
+    assert len(run.observer.small_times) >= 2 and run.observer.large_times
+    assert any(go_home) and go_home.index(True) * 0.04 == pytest.approx(run.observer.large_times[0], abs=1e-9)
+
+
+def test_refinement_targets_the_largest_gap():
+    rng = np.random.default_rng(0)
+    dense = rng.normal(size=(400, 3))
+    dense /= np.linalg.norm(dense, axis=1, keepdims=True)
+    sparse_cap = dense[dense[:, 2] < 0.5]  # a hole around +z
+    centres = largest_face_centres(sparse_cap, 3)
+    assert len(centres) == 3 and np.all(centres[:, 2] > 0.4)
+    rng = np.random.default_rng(1)
+    assert coverage_estimate(sparse_cap, 0.2, rng) < 0.9 < coverage_estimate(dense, 0.2, rng)
+    assert largest_face_centres(np.zeros((3, 3)), 5).shape == (0, 3)
+
+
+def test_isolated_contact_gets_eight_charges_and_a_neighbour_does_not():
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    run = Exploration(estimate, 10**12, 0, 'dpf+refine', FieldConfig(), ExplorationConfig(refine_period=1e9))
+    run.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
+    far = np.full((1, 3), 1.0)
+    run.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]])
+    np.testing.assert_allclose(np.sort(run.field.attractive, axis=0),
+                               np.sort(cube_corners([0, 0, 0], run.config.isolation_half_edge), axis=0))
+    run.step(1, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.01, 0.0, 0.0]])
+    assert len(run.field.attractive) == 8  # the second contact has a neighbour: no new charges
+    plain = Exploration(estimate, 10**12, 0, 'dpf', FieldConfig(), ExplorationConfig(refine_period=1e9))
+    plain.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
+    plain.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]])
+    assert len(plain.field.attractive) == 0  # dpf without the improvement
