@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 export AMENT_PREFIX_PATH := $(CURDIR)/$(VENV)
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: setup demo test test-all clean
+.PHONY: setup demo test test-all bench clean
 
 setup:
 	@scripts/setup.sh
@@ -19,6 +19,10 @@ test: setup
 
 test-all: setup
 	$(PY) -m pytest
+
+# Benchmarks (minutes to an hour): results as JSON, markdown and PNG in bench/results.
+bench: setup
+	$(VENV)/bin/tactex bench exploration
 
 clean:
 	rm -rf build $(VENV)

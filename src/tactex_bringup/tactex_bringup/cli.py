@@ -53,7 +53,35 @@ def build_parser():
     explore.add_argument('--discovery', choices=('localhost', 'subnet'), default='localhost',
                          help='DDS discovery range (default: this host only)')
     explore.add_argument('--no-progress', action='store_true', help='do not draw the progress bar')
+    explore.set_defaults(handler=_explore)
+
+    bench = commands.add_parser('bench', help='benchmarks (results in bench/results)')
+    benches = bench.add_subparsers(dest='bench', required=True, parser_class=_Parser)
+    exploration = benches.add_parser('exploration', help='strategies × objects × seeds')
+    exploration.add_argument('--strategies', nargs='+', default=['dpf+refine', 'dpf', 'random'],
+                             choices=('dpf+refine', 'dpf', 'random'))
+    exploration.add_argument('--objects', nargs='+', default=['receiver', 'box', 'cylinder', 'sphere', 'duck'])
+    exploration.add_argument('--seeds', nargs='+', type=_seed, default=[1, 2, 3])
+    exploration.add_argument('--sim-time', type=_positive, default=180.0)
+    exploration.add_argument('--jobs', type=int, default=2, help='explorations run at once')
+    exploration.add_argument('--out', default='bench/results')
+    exploration.set_defaults(handler=_bench_exploration)
     return parser
+
+
+def _bench_exploration(args, console):
+    from tactex_bringup.bench_exploration import run_benchmark
+    from tactex_sim.objects import resolve_object
+    for spec in args.objects:
+        resolve_object(spec)  # an unknown object fails now, in one line, not after an hour of runs
+    if args.jobs < 1:
+        raise ValueError(f'--jobs must be at least 1, got {args.jobs}')
+    _, ratios = run_benchmark(args.out, args.strategies, args.objects, args.seeds, args.sim_time, args.jobs,
+                              log=console.print)
+    for key, value in ratios.items():
+        console.print(f'{key}: {value:.3f}')
+    console.print(f'results in {args.out}/exploration.md')
+    return 0
 
 
 def _explore(args, console):
@@ -101,9 +129,8 @@ def main(argv=None):
     from tactex_bringup.orchestrator import GraphError
     from tactex_sim.objects import ObjectError
     try:
-        if args.command == 'explore':
-            return _explore(args, console)
-    except (ObjectError, FileNotFoundError, FileExistsError) as error:
+        return args.handler(args, console)
+    except (ObjectError, FileNotFoundError, FileExistsError, ValueError) as error:
         print(f'tactex: error: {error}', file=sys.stderr)
         return EXIT_USAGE
     except GraphError as error:
@@ -112,7 +139,6 @@ def main(argv=None):
     except KeyboardInterrupt:
         print('tactex: interrupted; the graph was stopped and the bag finalised', file=sys.stderr)
         return 130
-    return EXIT_USAGE
 
 
 if __name__ == '__main__':

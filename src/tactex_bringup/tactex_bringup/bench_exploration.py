@@ -1,0 +1,196 @@
+"""Exploration benchmark: strategies × objects × seeds in one invocation, baselines included.
+
+Each run is a real `tactex explore` (its own process graph and ROS domain), ``jobs`` at a time. Metrics are
+computed afterwards from each bag's final oriented point set (per-point stamps give the coverage curve):
+coverage@5mm against sim time, density homogeneity (coefficient of variation of nearest-neighbour
+distances), reconfiguration counts, real-time factor, and the efficiency T_min / T_95 with
+T_min = surface area / (5 fingertips × v_max × 2 × 5 mm) the ideal sweep time and T_95 the sim time to 95 %
+coverage@5mm. Results: ``exploration.json``, ``exploration.md`` and PNG plots in the output directory.
+"""
+
+from concurrent.futures import ThreadPoolExecutor
+import json
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from tactex_bringup import evaluation
+from tactex_bringup.bag_io import read_messages_rosbags
+from tactex_common.conversions import cloud_from_msg
+from tactex_sim.objects import resolve_object
+
+STRATEGIES = ('dpf+refine', 'dpf', 'random')
+OBJECTS = ('receiver', 'box', 'cylinder', 'sphere', 'duck')
+FINGERTIPS = 5
+SWEEP_WIDTH = 2 * 0.005  # a fingertip covers 5 mm either side of its path
+
+
+def density_cv(points):
+    """Coefficient of variation of the nearest-neighbour distances (0: perfectly even)."""
+    if len(points) < 3:
+        return float('nan')
+    distances, _ = cKDTree(points).query(points, k=2)
+    nearest = distances[:, 1]
+    return float(np.std(nearest) / np.mean(nearest))
+
+
+def final_point_set(bag):
+    """(points, stamps relative to the first step) of the bag's last contact_cloud."""
+    cloud = None
+    first_stamp = None
+    for topic, _, _, msg in read_messages_rosbags(bag):
+        if topic == '/tactex/rcp_targets' and first_stamp is None:
+            first_stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        elif topic == '/tactex/contact_cloud':
+            cloud = msg
+    points, _, stamps, _ = cloud_from_msg(cloud)
+    return points, stamps - (first_stamp or 0.0)
+
+
+def run_one(object_name, strategy, seed, sim_time, runs_dir):
+    """One exploration; returns its summary dict (or an error entry)."""
+    bag = runs_dir / f'{object_name}-{strategy}-seed{seed}'
+    shutil.rmtree(bag, ignore_errors=True)
+    summary_path = runs_dir / f'{object_name}-{strategy}-seed{seed}.json'
+    command = [sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', object_name, '--strategy',
+               strategy, '--seed', str(seed), '--sim-time', str(sim_time), '--bag', str(bag), '--summary',
+               str(summary_path), '--no-progress']
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        return {'object': object_name, 'strategy': strategy, 'seed': seed, 'error': result.stderr.strip()[-500:]}
+    return json.loads(summary_path.read_text())
+
+
+def analyse(summary, sim_time, times, v_max):
+    """Add the benchmark metrics of one run to its summary."""
+    scene = resolve_object(summary['object'])
+    mesh = scene.world_mesh()
+    samples = evaluation.surface_samples(mesh)
+    points, stamps = final_point_set(summary['bag'])
+    curve = evaluation.coverage_curve(points, stamps, samples, 0.005, times)
+    t_min = mesh.area / (FINGERTIPS * v_max * SWEEP_WIDTH)
+    reached = np.nonzero(curve >= 0.95)[0]
+    t_95 = float(times[reached[0]]) if len(reached) else None
+    return dict(summary, coverage_curve_5mm=[round(float(c), 5) for c in curve], density_cv=density_cv(points),
+                t_min_s=round(float(t_min), 3), t_95_s=t_95,
+                efficiency=round(t_min / t_95, 4) if t_95 else None,
+                coverage_5mm_at_60s=float(evaluation.coverage(points[stamps <= 60.0 + 1e-9], samples, 0.005)))
+
+
+def _median(values):
+    values = [v for v in values if v is not None and v == v]
+    return float(np.median(values)) if values else None
+
+
+def aggregate(runs, strategies, objects):
+    """Median figures per object and strategy, plus the acceptance ratios."""
+    table = {}
+    for obj in objects:
+        for strategy in strategies:
+            group = [r for r in runs if r['object'] == obj and r['strategy'] == strategy and 'error' not in r]
+            if not group:
+                continue
+            table[f'{obj}/{strategy}'] = {
+                'runs': len(group),
+                'coverage_5mm': _median([r['coverage_5mm'] for r in group]),
+                'coverage_10mm': _median([r['coverage_10mm'] for r in group]),
+                'coverage_5mm_at_60s': _median([r['coverage_5mm_at_60s'] for r in group]),
+                'density_cv': _median([r['density_cv'] for r in group]),
+                'small_reconfigurations': _median([r['reconfigurations']['small'] for r in group]),
+                'large_reconfigurations': _median([r['reconfigurations']['large'] for r in group]),
+                'real_time_factor': _median([r['real_time_factor'] for r in group]),
+                'contacts': _median([r['contacts'] for r in group]),
+                't_min_s': _median([r['t_min_s'] for r in group]),
+                't_95_s': _median([r['t_95_s'] for r in group]),
+                'efficiency': _median([r['efficiency'] for r in group]),
+            }
+    ratios = {}
+    for obj in objects:
+        refine, base, rand = (table.get(f'{obj}/{s}') for s in ('dpf+refine', 'dpf', 'random'))
+        if refine and rand and rand['coverage_5mm_at_60s']:
+            ratios[f'{obj}: coverage@60s dpf+refine / random'] = refine['coverage_5mm_at_60s'] / rand['coverage_5mm_at_60s']
+        if refine and base and base['coverage_5mm_at_60s']:
+            ratios[f'{obj}: coverage@60s dpf+refine / dpf'] = refine['coverage_5mm_at_60s'] / base['coverage_5mm_at_60s']
+        if refine and base and base['density_cv']:
+            ratios[f'{obj}: density CV dpf+refine / dpf'] = refine['density_cv'] / base['density_cv']
+    return table, ratios
+
+
+def write_markdown(path, table, ratios, sim_time, seeds):
+    """The result table as markdown."""
+    lines = [f'# Exploration benchmark ({sim_time:g} s sim, seeds {", ".join(map(str, seeds))}; medians)', '',
+             '| object / strategy | runs | cov@5mm | cov@10mm | cov@5mm 60 s | density CV | small / large reconf. '
+             '| RTF | contacts | T_min [s] | T_95 [s] | T_min/T_95 |', '|' + '---|' * 12]
+    for key, row in table.items():
+        def fmt(value, digits=3):
+            return '—' if value is None else (f'{value:.{digits}f}' if isinstance(value, float) else str(value))
+        lines.append(f"| {key} | {row['runs']} | {fmt(row['coverage_5mm'])} | {fmt(row['coverage_10mm'])} | "
+                     f"{fmt(row['coverage_5mm_at_60s'])} | {fmt(row['density_cv'])} | "
+                     f"{fmt(row['small_reconfigurations'], 0)} / {fmt(row['large_reconfigurations'], 0)} | "
+                     f"{fmt(row['real_time_factor'], 2)} | {fmt(row['contacts'], 0)} | {fmt(row['t_min_s'], 1)} | "
+                     f"{'not reached' if row['t_95_s'] is None else fmt(row['t_95_s'], 1)} | {fmt(row['efficiency'])} |")
+    lines += ['', '## Ratios', ''] + [f'- {k}: {v:.3f}' for k, v in ratios.items()]
+    Path(path).write_text('\n'.join(lines) + '\n')
+
+
+def plot(out_dir, runs, table, strategies, objects, times):
+    """Coverage curves per object, density CV, reconfigurations and real-time factor."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    for obj in objects:
+        figure, axes = plt.subplots(figsize=(6, 4))
+        for strategy in strategies:
+            curves = [r['coverage_curve_5mm'] for r in runs
+                      if r['object'] == obj and r['strategy'] == strategy and 'error' not in r]
+            if curves:
+                axes.plot(times, np.median(curves, axis=0), label=f'{strategy} (median of {len(curves)})')
+        axes.set(xlabel='sim time [s]', ylabel='coverage@5mm', title=obj, ylim=(0, 1))
+        axes.legend()
+        figure.tight_layout()
+        figure.savefig(out_dir / f'exploration_coverage_{obj}.png', dpi=110)
+        plt.close(figure)
+    keys = list(table)
+    for metric, label in (('density_cv', 'density CV (lower is more even)'),
+                          ('small_reconfigurations', 'small reconfigurations'),
+                          ('large_reconfigurations', 'large reconfigurations'),
+                          ('real_time_factor', 'real-time factor')):
+        figure, axes = plt.subplots(figsize=(max(6, 0.5 * len(keys)), 4))
+        axes.bar(range(len(keys)), [table[k][metric] or 0 for k in keys])
+        axes.set_xticks(range(len(keys)), keys, rotation=70, ha='right', fontsize=7)
+        axes.set(ylabel=label)
+        figure.tight_layout()
+        figure.savefig(out_dir / f'exploration_{metric}.png', dpi=110)
+        plt.close(figure)
+
+
+def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
+                  jobs=2, v_max=0.08, log=print):
+    """Run the whole benchmark and write its results; returns (table, ratios)."""
+    out_dir = Path(out_dir)
+    runs_dir = out_dir.parent / 'runs'
+    out_dir.mkdir(parents=True, exist_ok=True)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    plan = [(o, s, n) for o in objects for s in strategies for n in seeds]
+    times = np.arange(0.0, sim_time + 1e-9, 5.0)
+    runs = []
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        for summary in pool.map(lambda job: run_one(*job, sim_time, runs_dir), plan):
+            if 'error' in summary:
+                log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: FAILED {summary['error']}")
+                runs.append(summary)
+                continue
+            runs.append(analyse(summary, sim_time, times, v_max))
+            log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: coverage@5mm "
+                f"{summary['coverage_5mm']:.3f}, RTF {summary['real_time_factor']}")
+    table, ratios = aggregate(runs, strategies, objects)
+    (out_dir / 'exploration.json').write_text(json.dumps(
+        {'sim_time_s': sim_time, 'seeds': list(seeds), 'jobs': jobs, 'times_s': times.tolist(), 'runs': runs,
+         'medians': table, 'ratios': ratios}, indent=1))
+    write_markdown(out_dir / 'exploration.md', table, ratios, sim_time, seeds)
+    plot(out_dir, runs, table, strategies, objects, times)
+    return table, ratios
