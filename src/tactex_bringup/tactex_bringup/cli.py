@@ -52,6 +52,7 @@ def build_parser():
     explore.add_argument('--params-file', help='node parameters (default config/tactex.yaml)')
     explore.add_argument('--discovery', choices=('localhost', 'subnet'), default='localhost',
                          help='DDS discovery range (default: this host only)')
+    explore.add_argument('--report', metavar='DIR', help='also write exploration.png (scene, point set, coverage)')
     explore.add_argument('--no-progress', action='store_true', help='do not draw the progress bar')
     explore.set_defaults(handler=_explore)
 
@@ -119,6 +120,9 @@ def _explore(args, console):
                 'coverage_10mm', 'chamfer_contacts_to_surface_mm', 'bag'):
         table.add_row(key, str(summary[key]))
     console.print(table)
+    if args.report:
+        from tactex_bringup.report import exploration_report
+        console.print(f'report: {exploration_report(summary["bag"], args.report)}')
     return 0
 
 

@@ -5,6 +5,8 @@ fraction of area-uniform surface samples that lie closer than a radius to some
 contact point; accuracy is the mean distance of the contact points to the surface.
 """
 
+import dataclasses
+
 import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
@@ -13,6 +15,16 @@ from tactex_sim.objects import SceneObject
 
 # Fewer samples make coverage too coarse to compare runs (1e-4 resolution).
 MIN_SAMPLE_COUNT = 10_000
+
+
+def scene_from_summary(summary: dict) -> SceneObject:
+    """The SceneObject a run summary describes (object_mesh, object_scale, object_pose), to re-score a bag."""
+    pose = summary['object_pose']
+    scene = SceneObject(name=summary['object'], mesh_path=summary['object_mesh'], scale=float(summary['object_scale']),
+                        position=tuple(pose['position']), orientation=tuple(pose['orientation_xyzw']),
+                        extents=(0.0, 0.0, 0.0))
+    lower, upper = scene.world_mesh().bounds
+    return dataclasses.replace(scene, extents=tuple(float(v) for v in upper - lower))
 
 
 def surface_samples(mesh: trimesh.Trimesh, count: int = 20000, seed: int = 0) -> np.ndarray:
