@@ -22,10 +22,11 @@
 
 /**/field:
   ros__parameters:
-    grid_spacing: 0.015
+    grid_spacing: 0.01
     grid_margin: 0.02
     gain: 2.0e-5
-    max_speed: 0.08
+    max_speed: 0.15           # [m/s]; with grid_spacing 0.01 tuned on the receiver (dpf+refine, seed 1, 60 s):
+                              # 0.08 m/s and 0.015 m gave coverage@5mm 0.30, 0.15 m/s and 0.01 m give 0.53
     attractive_charge: 1.0
     repulsive_charge: 0.5
     softening: 0.005

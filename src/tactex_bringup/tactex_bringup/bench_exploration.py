@@ -168,9 +168,18 @@ def plot(out_dir, runs, table, strategies, objects, times):
         plt.close(figure)
 
 
+def configured_max_speed():
+    """The field's max_speed from the default parameter file (the v_max of T_min)."""
+    import yaml
+    from tactex_bringup.orchestrator import default_params_file
+    params = yaml.safe_load(default_params_file().read_text())['/**/field']['ros__parameters']
+    return float(params['max_speed'])
+
+
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
-                  jobs=2, v_max=0.08, log=print):
+                  jobs=2, log=print):
     """Run the whole benchmark and write its results; returns (table, ratios)."""
+    v_max = configured_max_speed()
     out_dir = Path(out_dir)
     runs_dir = out_dir.parent / 'runs'
     out_dir.mkdir(parents=True, exist_ok=True)

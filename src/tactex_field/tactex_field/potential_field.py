@@ -22,10 +22,10 @@ from scipy.spatial.transform import Rotation
 class FieldConfig:
     """Tunables of the field; lengths in metres, speeds in m/s."""
 
-    grid_spacing: float = 0.015
+    grid_spacing: float = 0.01
     grid_margin: float = 0.02           # the grid covers the estimated box grown by this on every side
     gain: float = 2e-5                  # k_v [m^3/s per unit charge]
-    max_speed: float = 0.08
+    max_speed: float = 0.15
     attractive_charge: float = 1.0
     repulsive_charge: float = 0.5
     softening: float = 0.005
