@@ -11,6 +11,7 @@ import json
 import os
 from pathlib import Path
 import shutil
+import signal
 import tempfile
 import time
 
@@ -215,7 +216,9 @@ class Run:
         self.monitor.executor.spin_once(timeout_sec=timeout)
         for process in self.processes:
             if not process.alive():
-                raise GraphError(f"node '{process.name}' exited with code {process.process.returncode}:\n"
+                code = process.process.returncode
+                how = f'was killed by {signal.Signals(-code).name}' if code < 0 else f'exited with code {code}'
+                raise GraphError(f"node '{process.name}' {how}; the graph was stopped. Last lines of its log:\n"
                                  f'{process.tail()}')
 
     def wait(self, future, timeout=None):
@@ -259,7 +262,9 @@ class Run:
 
     def close(self):
         """Stop every process (the recorder finalises its bag), release the domain, keep the logs in the bag."""
-        codes = stop_all(self.processes) if self.processes else {}
+        # The graph first, then the recorder, which may need a while under load to write the bag's summary.
+        codes = stop_all([p for p in self.processes if p.name != 'recorder'], grace=3.0)
+        codes.update(stop_all([p for p in self.processes if p.name == 'recorder'], grace=30.0))
         self.processes = []
         if self.monitor is not None:
             self.monitor.executor.shutdown()
