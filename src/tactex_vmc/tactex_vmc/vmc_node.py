@@ -59,8 +59,7 @@ class VmcNode(Node):
         q = np.zeros(len(k.joint_names))
         qdot = np.zeros(len(k.joint_names))
         q[order], qdot[order] = msg.position, msg.velocity
-        positions = k.positions(q)
-        jacobians = k.jacobians(q)
+        positions, jacobians = k.forward(q)
         velocities = np.einsum('nkj,j->nk', jacobians, qdot)
         self._state = (msg.header.stamp, q, jacobians)
         if self._home is None:
