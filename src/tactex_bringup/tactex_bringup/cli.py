@@ -67,6 +67,9 @@ def build_parser():
     exploration.add_argument('--jobs', type=int, default=2, help='explorations run at once')
     exploration.add_argument('--out', default='bench/results')
     exploration.set_defaults(handler=_bench_exploration)
+
+    from tactex_bringup import cli_tools
+    cli_tools.register(commands)
     return parser
 
 

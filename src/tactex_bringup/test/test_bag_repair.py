@@ -1,0 +1,220 @@
+"""Bag repair: damaged MCAP files (cut anywhere, or left by a SIGKILLed recorder) become readable bags again."""
+
+import os
+from pathlib import Path
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from mcap.reader import make_reader
+import pytest
+import rclpy
+from rclpy.duration import Duration
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from std_msgs.msg import String
+
+from tactex_bringup.bag_io import BagWriter, build_typestore, read_messages_mcap, read_messages_rosbags, topic_counts
+from tactex_bringup.bag_repair import BagRepairError, repair_bag
+from tactex_interfaces.msg import TactileContact, TactileContactArray
+
+NS = '/t'
+ROS_ENV = {'ROS_DOMAIN_ID': '81', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+           'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
+TYPESTORE = build_typestore()
+PAYLOAD = 'x' * 4000  # about 4 kB per message: a 1 MiB chunk holds some 260 of them
+
+
+def contacts_cdr(i):
+    """CDR bytes of a TactileContactArray (a project type) whose only contact has sensor_id ``i``."""
+    t = TYPESTORE.types
+    contact = t['tactex_interfaces/msg/TactileContact'](
+        sensor='tip', sensor_id=i, in_contact=True, position=t['geometry_msgs/msg/Point'](x=0.0, y=0.0, z=0.0),
+        normal=t['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=1.0), force=0.5)
+    header = t['std_msgs/msg/Header'](stamp=t['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='w')
+    msg = t['tactex_interfaces/msg/TactileContactArray'](header=header, contacts=[contact])
+    return bytes(TYPESTORE.serialize_cdr(msg, 'tactex_interfaces/msg/TactileContactArray'))
+
+
+def string_cdr(i):
+    """CDR bytes of a std_msgs/String ``m<i>`` padded to about 4 kB."""
+    return bytes(TYPESTORE.serialize_cdr(TYPESTORE.types['std_msgs/msg/String'](data=f'm{i} {PAYLOAD}'),
+                                         'std_msgs/msg/String'))
+
+
+@pytest.fixture(scope='module')
+def intact_bag(tmp_path_factory):
+    """A closed bag of 1200 messages in several chunks; message i has log time i ns."""
+    path = tmp_path_factory.mktemp('intact') / 'bag'
+    with BagWriter(path, TYPESTORE) as writer:
+        writer.add_topic('/t/chat', 'std_msgs/msg/String')
+        writer.add_topic('/t/contacts', 'tactex_interfaces/msg/TactileContactArray')
+        for i in range(1200):
+            if i % 10 == 0:
+                writer.write('/t/contacts', i, contacts_cdr(i))
+            else:
+                writer.write('/t/chat', i, string_cdr(i))
+    return path
+
+
+def damaged_copy(bag, tmp_path, size):
+    """The bag's .mcap file alone, cut to ``size`` bytes, as a recorder killed at that point leaves it."""
+    target = tmp_path / 'damaged'
+    target.mkdir()
+    source = next(bag.glob('*.mcap'))
+    shutil.copy(source, target / source.name)
+    os.truncate(target / source.name, size)
+    return target / source.name
+
+
+def log_times(path):
+    return [t for _, _, t, _ in read_messages_rosbags(path, TYPESTORE)]
+
+
+def test_intact_bag_is_left_alone(intact_bag):
+    before = next(intact_bag.glob('*.mcap')).read_bytes()
+    result = repair_bag(intact_bag)
+    assert result['repaired'] is False
+    assert next(intact_bag.glob('*.mcap')).read_bytes() == before
+    assert not list(intact_bag.glob('*.damaged'))
+
+
+def chunk_ends(bag):
+    """(end offset of the chunk record, last log time in it) of every chunk, from the intact file's index."""
+    with open(next(bag.glob('*.mcap')), 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+    return [(c.chunk_start_offset + c.chunk_length, c.message_end_time) for c in summary.chunk_indexes]
+
+
+@pytest.mark.parametrize('where', ['header', 'inside-chunk-2', 'after-chunk-2', 'inside-last-chunk', 'summary'])
+def test_every_complete_chunk_is_recovered(intact_bag, tmp_path, where):
+    ends = chunk_ends(intact_bag)
+    assert len(ends) >= 4  # the fixture spans several chunks, else the cuts below test nothing
+    size = next(intact_bag.glob('*.mcap')).stat().st_size
+    cut = {'header': 30, 'inside-chunk-2': ends[1][0] - 1000, 'after-chunk-2': ends[1][0] + 5,
+           'inside-last-chunk': ends[-1][0] - 10, 'summary': size - 100}[where]
+    damaged = damaged_copy(intact_bag, tmp_path, cut)
+    original = damaged.read_bytes()
+    complete = [last for end, last in ends if end <= cut]
+    expected = list(range(complete[-1] + 1)) if complete else []
+
+    result = repair_bag(damaged.parent, TYPESTORE)
+
+    assert result['repaired'] and result['recovered'] == len(expected)
+    assert result['valid_bytes'] + result['dropped_bytes'] == cut
+    assert Path(result['damaged']).read_bytes() == original  # the damaged file is kept as it was
+    assert log_times(damaged.parent) == expected
+    via_mcap = list(read_messages_mcap(damaged.parent))
+    assert [t for _, _, t, _ in via_mcap] == expected
+    if expected:  # the project type decodes from the schema kept in the repaired file
+        contacts = [m for topic, _, _, m in via_mcap if topic == '/t/contacts']
+        assert [m.contacts[0].sensor_id for m in contacts] == [i for i in expected if i % 10 == 0]
+        assert sum(topic_counts(damaged.parent).values()) == len(expected)
+
+
+@pytest.mark.parametrize('garbage, reason', [
+    (b'\x06' + (50).to_bytes(8, 'little') + b'\xff' * 50, 'does not parse'),  # a "chunk" that does not decode
+    (b'\x06' + (2**60).to_bytes(8, 'little') + b'\xff' * 50, 'cut after 50 of'),  # an absurd length
+], ids=['undecodable', 'absurd-length'])
+def test_garbage_after_a_chunk_stops_there(intact_bag, tmp_path, garbage, reason):
+    ends = chunk_ends(intact_bag)
+    damaged = damaged_copy(intact_bag, tmp_path, ends[1][0])
+    with open(damaged, 'ab') as stream:
+        stream.write(garbage)
+    result = repair_bag(damaged.parent, TYPESTORE)
+    assert reason in result['reason']
+    assert log_times(damaged.parent) == list(range(ends[1][1] + 1))
+
+
+def test_an_earlier_damaged_file_is_never_overwritten(intact_bag, tmp_path):
+    damaged = damaged_copy(intact_bag, tmp_path, chunk_ends(intact_bag)[0][0])
+    damaged.with_name(damaged.name + '.damaged').write_bytes(b'earlier')
+    with pytest.raises(BagRepairError, match='exists already'):
+        repair_bag(damaged.parent, TYPESTORE)
+    assert damaged.with_name(damaged.name + '.damaged').read_bytes() == b'earlier'
+    assert not (damaged.parent / 'metadata.yaml').exists()
+
+
+def test_not_a_bag_is_an_error_naming_it(tmp_path):
+    with pytest.raises(BagRepairError, match=str(tmp_path / 'missing')):
+        repair_bag(tmp_path / 'missing')
+    with pytest.raises(BagRepairError, match='found 0'):
+        repair_bag(tmp_path)
+
+
+# ---- a real recorder process, SIGKILLed while it records ------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def node():
+    with pytest.MonkeyPatch.context() as patch:
+        for name, value in ROS_ENV.items():
+            patch.setenv(name, value)
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        test_node = rclpy.create_node('repair_test', namespace=NS)
+        yield test_node
+        test_node.destroy_node()
+        rclpy.try_shutdown()
+
+
+@pytest.mark.timeout(120)
+def test_sigkilled_recorder_bag_is_recovered(node, tmp_path):
+    """Publish N messages, all acknowledged by the recorder, SIGKILL it, repair.
+
+    Measure: the messages the recorder acknowledged before the kill (reliable QoS: acked means received).
+    The recorder writes through rosbags, which keeps the current chunk (up to 1 MiB uncompressed) in
+    memory until it is full, so a SIGKILL loses that chunk by construction; everything before it is on
+    disk and must come back, in order.
+    """
+    n = 5000
+    bag = tmp_path / 'bag'
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    chat = node.create_publisher(String, f'{NS}/chat', qos)
+    contacts = node.create_publisher(TactileContactArray, f'{NS}/contacts', qos)
+    recorder = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.recorder_node', '--ros-args',
+                                 '-p', f'bag_path:={bag}', '-p', f'topic_prefixes:=[{NS}]', '-r', f'__ns:={NS}'],
+                                env={**os.environ, **ROS_ENV}, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while not (chat.get_subscription_count() and contacts.get_subscription_count()):
+            assert time.monotonic() < deadline, 'the recorder did not subscribe'
+            time.sleep(0.05)
+        for start in range(0, n, 100):  # in batches, so no queue (depth 1000) overflows
+            for i in range(start, start + 100):
+                if i % 10 == 0:
+                    contacts.publish(TactileContactArray(contacts=[TactileContact(sensor='tip', sensor_id=i)]))
+                else:
+                    chat.publish(String(data=f'm{i} {PAYLOAD}'))
+            assert chat.wait_for_all_acked(Duration(seconds=10))
+            # Acked means in the recorder's reader queue (keep last 1000); paced so that its executor can
+            # keep up.
+            time.sleep(0.1)
+        # Fast DDS acknowledges a sparse writer only at its next periodic heartbeat (3 s): wait once
+        assert contacts.wait_for_all_acked(Duration(seconds=10))
+        recorder.send_signal(signal.SIGKILL)
+        recorder.wait(timeout=10)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+            recorder.wait()
+        node.destroy_publisher(chat)
+        node.destroy_publisher(contacts)
+    assert not (bag / 'metadata.yaml').exists()  # the recorder had no chance to close the bag
+
+    result = repair_bag(bag)
+
+    chat_ids = [int(msg.data.split()[0][1:]) for topic, _, _, msg in read_messages_rosbags(bag)
+                if topic == f'{NS}/chat']
+    contact_ids = [msg.contacts[0].sensor_id for topic, _, _, msg in read_messages_rosbags(bag)
+                   if topic == f'{NS}/contacts']
+    # In order and without duplicates on each topic (topics interleave freely). Gaps inside a chunk are the
+    # recorder's (its keep-last-1000 queue overflowing on a loaded machine), never the repair's, which drops
+    # whole chunks only; the cut tests above check the exact prefix.
+    for ids, published in ((chat_ids, [i for i in range(n) if i % 10]), (contact_ids, list(range(0, n, 10)))):
+        assert ids == sorted(set(ids)) and set(ids) <= set(published)
+    recovered = len(chat_ids) + len(contact_ids)
+    assert recovered == result['recovered'] == len(list(read_messages_mcap(bag)))
+    assert max(chat_ids) >= n - 2**20 // len(PAYLOAD) - 100  # only the chunk held in memory is lost at the end
+    assert recovered >= 0.9 * n
+    print(f'recovered {recovered} of {n} acknowledged messages ({100 * recovered / n:.1f} %)')

@@ -1,0 +1,181 @@
+"""Replay: pure selection and pacing, and a real replay of a bag into a subscriber of this process."""
+
+import argparse
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from tactex_bringup.bag_io import BagWriter, build_typestore
+from tactex_bringup.cli_tools import register
+from tactex_bringup.replay import CLOCK, Event, ReplayError, bag_namespace, plan, run_paced, topic_map
+from tactex_common.qos import LOCKSTEP
+from tactex_interfaces.msg import TactileContactArray
+
+TOPICS = ['/clock', '/rosout', '/parameter_events', '/tactex/contacts', '/tactex/joint_states', '/other/x']
+ROS_ENV = {'ROS_DOMAIN_ID': '83', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+           'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
+
+
+# ---- pure ---------------------------------------------------------------------------------------------------
+
+def test_bag_namespace_is_the_common_namespace_of_the_graph_topics():
+    assert bag_namespace(['/clock', '/rosout', '/tactex/contacts', '/tactex/joint_states']) == '/tactex'
+    assert bag_namespace(['/a/b/c', '/a/b/d', '/a/e']) == '/a'
+    assert bag_namespace(TOPICS) == '/'
+    assert bag_namespace(['/clock']) == '/'
+
+
+def test_topic_map_selects_and_renames():
+    graph = ['/clock', '/rosout', '/tactex/contacts', '/tactex/joint_states']
+    assert topic_map(graph) == {'/tactex/contacts': '/tactex/contacts', '/tactex/joint_states': '/tactex/joint_states'}
+    assert topic_map(graph, ['contacts'], '/replay') == {'/tactex/contacts': '/replay/contacts'}
+    assert topic_map(graph, ['/tactex/joint_states', '/rosout'], '/r/x') == \
+        {'/tactex/joint_states': '/r/x/joint_states', '/rosout': '/rosout'}  # outside the namespace: kept
+    assert topic_map(['/clock', '/a'], None, '/ns') == {'/a': '/ns/a'}  # a bag at the root moves whole
+    with pytest.raises(ReplayError, match='nope'):
+        topic_map(graph, ['nope'])
+    with pytest.raises(ReplayError, match='namespace'):
+        topic_map(graph, None, '/bad name')
+
+
+MESSAGES = [('/tactex/a', 0, b'a0'), ('/tactex/b', 0, b'b0'), ('/tactex/skip', 20_000_000, b's'),
+            ('/tactex/a', 40_000_000, b'a1'), ('/tactex/a', 80_000_000, b'a2')]
+
+
+def test_plan_ticks_the_clock_before_each_new_log_time_and_paces_by_rate():
+    events = list(plan(MESSAGES, {'/tactex/a': '/r/a', '/tactex/b': '/r/b'}, rate=2.0))
+    assert [(e.topic, e.log_time, e.data) for e in events] == [
+        (CLOCK, 0, None), ('/r/a', 0, b'a0'), ('/r/b', 0, b'b0'),
+        (CLOCK, 40_000_000, None), ('/r/a', 40_000_000, b'a1'), (CLOCK, 80_000_000, None), ('/r/a', 80_000_000, b'a2')]
+    assert [e.due for e in events] == pytest.approx([0, 0, 0, 0.02, 0.02, 0.04, 0.04])  # half the bag's spans
+    assert {e.due for e in plan(MESSAGES, {'/tactex/a': '/tactex/a'}, rate=0)} == {0.0}
+    with pytest.raises(ReplayError, match='rate'):
+        list(plan(MESSAGES, {}, rate=-1))
+
+
+def test_run_paced_waits_until_each_event_is_due():
+    clock = {'t': 100.0}
+    published = []
+
+    def sleep(seconds):
+        clock['t'] += seconds
+
+    def publish(event):
+        published.append((event.topic, clock['t']))
+        clock['t'] += 0.5 if event.topic == 'slow' else 0.0   # publishing this one takes half a second
+
+    events = [Event(0.0, 0, 'a'), Event(1.0, 1, 'slow'), Event(1.2, 2, 'late'), Event(3.0, 3, 'b')]
+    assert run_paced(events, publish, now=lambda: clock['t'], sleep=sleep) == 4
+    assert published == [('a', 100.0), ('slow', 101.0), ('late', 101.5), ('b', 103.0)]  # late: at once
+
+
+# ---- a real replay ------------------------------------------------------------------------------------------
+
+def _handler_main(argv):
+    """The replay handler behind the same argparse wiring the lead adds to cli.py."""
+    parser = argparse.ArgumentParser(prog='tactex')
+    register(parser.add_subparsers(dest='command', required=True))
+    args = parser.parse_args(argv)
+    from rich.console import Console
+    return args.handler(args, Console())
+
+
+def run_cli(*argv, timeout=60):
+    code = f'import sys; from test_replay import _handler_main; sys.exit(_handler_main({list(argv)!r}))'
+    return subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=timeout,
+                          env={**os.environ, **ROS_ENV, 'PYTHONPATH': os.path.dirname(__file__)})
+
+
+@pytest.fixture(scope='module')
+def short_bag(tmp_path_factory):
+    """25 steps of 40 ms: contacts and joint_states each step, plus /clock and /rosout (not replayed)."""
+    store = build_typestore()
+    t = store.types
+    path = tmp_path_factory.mktemp('replay') / 'bag'
+    with BagWriter(path, store) as writer:
+        for topic, msgtype in (('/clock', 'rosgraph_msgs/msg/Clock'), ('/tactex/contacts',
+                               'tactex_interfaces/msg/TactileContactArray'),
+                               ('/tactex/joint_states', 'sensor_msgs/msg/JointState')):
+            writer.add_topic(topic, msgtype)
+        for k in range(25):
+            ns = k * 40_000_000
+            stamp = t['builtin_interfaces/msg/Time'](sec=0, nanosec=ns)
+            header = t['std_msgs/msg/Header'](stamp=stamp, frame_id=f'step{k}')
+            writer.write('/clock', ns, bytes(store.serialize_cdr(t['rosgraph_msgs/msg/Clock'](clock=stamp),
+                                                                 'rosgraph_msgs/msg/Clock')))
+            writer.write('/tactex/joint_states', ns, bytes(store.serialize_cdr(t['sensor_msgs/msg/JointState'](
+                header=header, name=['j'], position=np.array([float(k)]), velocity=np.zeros(0), effort=np.zeros(0)),
+                'sensor_msgs/msg/JointState')))
+            writer.write('/tactex/contacts', ns, bytes(store.serialize_cdr(t['tactex_interfaces/msg/TactileContactArray'](
+                header=header, contacts=[]), 'tactex_interfaces/msg/TactileContactArray')))
+    return path
+
+
+@pytest.fixture()
+def listener():
+    """A node of this process subscribed (LOCKSTEP QoS) to the replayed topics; yields what it received."""
+    context = rclpy.Context()
+    with pytest.MonkeyPatch.context() as patch:
+        for name, value in ROS_ENV.items():
+            patch.setenv(name, value)
+        rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node('listener', context=context)
+    received = []
+    for cls, topic in ((Clock, '/clock'), (TactileContactArray, '/replayed/contacts'),
+                       (JointState, '/replayed/joint_states')):
+        node.create_subscription(cls, topic, lambda msg, topic=topic: received.append((topic, msg)), LOCKSTEP)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    yield received
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+    thread.join(timeout=5)
+
+
+@pytest.mark.timeout(120)
+def test_replay_republishes_in_order_with_its_own_clock(short_bag, listener):
+    began = time.monotonic()
+    result = run_cli('replay', str(short_bag), '--rate', '2', '--namespace', '/replayed')
+    assert result.returncode == 0, result.stderr
+    assert 'replayed 50 messages' in result.stdout
+    deadline = time.monotonic() + 10
+    while len(listener) < 75 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    stamps = {topic: [msg.header.stamp.nanosec for t, msg in listener if t == topic]
+              for topic in ('/replayed/contacts', '/replayed/joint_states')}
+    steps = [k * 40_000_000 for k in range(25)]
+    assert stamps == {'/replayed/contacts': steps, '/replayed/joint_states': steps}
+    assert [msg.position[0] for t, msg in listener if t == '/replayed/joint_states'] == [float(k) for k in range(25)]
+    clock = [msg.clock.sec * 10**9 + msg.clock.nanosec for t, msg in listener if t == '/clock']
+    assert clock == steps  # one tick per log time, in order (the bag's own /clock is not replayed)
+    assert time.monotonic() - began >= 0.96 / 2  # 0.96 s of bag at rate 2
+
+
+def test_replay_errors_are_one_line_naming_the_input(short_bag, tmp_path):
+    for argv, name in ((['replay', str(tmp_path / 'none')], str(tmp_path / 'none')),
+                       (['replay', str(short_bag), '--topics', 'missing'], 'missing')):
+        result = run_cli(*argv)
+        assert result.returncode == 2
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and name in lines[0]
+
+
+def test_bag_repair_command_reports_intact_and_errors(short_bag, tmp_path):
+    result = run_cli('bag', 'repair', str(short_bag))
+    assert result.returncode == 0 and 'intact' in result.stdout
+    result = run_cli('bag', 'repair', str(tmp_path / 'none'))
+    assert result.returncode == 2 and str(tmp_path / 'none') in result.stderr.strip()
+    assert len(result.stderr.strip().splitlines()) == 1
