@@ -1,0 +1,161 @@
+"""Bad input never kills a node: fuzzed Explore goals, malformed lockstep messages, bad parameters."""
+
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+from hypothesis import HealthCheck, given, settings, strategies as st
+import pytest
+import rclpy
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from tactex_common.qos import LOCKSTEP
+from tactex_interfaces.action import Explore
+from tactex_sim.hand_description import default_urdf_path
+from tactex_sim.objects import resolve_object
+
+DOMAIN = 97
+REPO = Path(__file__).resolve().parents[1]
+
+
+def node_env():
+    return dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                AMENT_PREFIX_PATH=sys.prefix)
+
+
+def start(module, *params):
+    args = [sys.executable, '-m', module, '--ros-args', '-r', '__ns:=/fz',
+            '--params-file', str(REPO / 'config' / 'tactex.yaml')]
+    for name, value in params:
+        args += ['-p', f'{name}:={value}']
+    return subprocess.Popen(args, env=node_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+@pytest.fixture(scope='module')
+def ros():
+    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=DOMAIN)
+    node = Node('fuzzer', namespace='/fz', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    yield node, executor
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
+def wait(executor, future, timeout=20.0):
+    deadline = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    assert future.done(), 'no answer'
+    return future.result()
+
+
+finite = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e6, max_value=1e6)
+anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math.inf), st.just(0.0))
+
+
+@pytest.mark.timeout(300)
+def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros):
+    node, executor = ros
+    field = start('tactex_field.field_node')
+    try:
+        client = ActionClient(node, Explore, 'explore')
+        deadline = time.monotonic() + 30
+        while not client.server_is_ready() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        assert client.server_is_ready()
+        answered = []
+
+        @settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+        @given(budget=anything, strategy=st.sampled_from(['', 'dpf', 'dpf+refine', 'random', 'magic', '\x00']),
+               seed=st.integers(0, 2**32 - 1), values=st.lists(anything, min_size=10, max_size=10))
+        def send(budget, strategy, seed, values):
+            goal = Explore.Goal(sim_time_budget=budget, strategy=strategy, seed=seed)
+            p, q, s = goal.object_pose_estimate.position, goal.object_pose_estimate.orientation, goal.object_size_estimate
+            p.x, p.y, p.z, q.x, q.y, q.z, q.w, s.x, s.y, s.z = values
+            handle = wait(executor, client.send_goal_async(goal))
+            assert handle.accepted
+            result_future = handle.get_result_async()
+            deadline = time.monotonic() + 2.0
+            while not result_future.done() and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.02)
+            if not result_future.done():  # a valid goal: it waits for the (absent) sim; cancel it
+                wait(executor, handle.cancel_goal_async())
+                deadline = time.monotonic() + 5.0
+                while not result_future.done() and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.02)
+                answered.append('valid')
+                return
+            result = result_future.result().result
+            assert not result.success and result.message  # rejected with a reason
+            answered.append(result.message)
+
+        send()
+        assert field.poll() is None, field.stdout.read()
+        rejected = [a for a in answered if a != 'valid']
+        assert len(answered) == 150 and rejected
+        assert any('sim_time_budget' in m for m in rejected) and len(set(rejected)) >= 3  # specific reasons
+    finally:
+        field.terminate()
+        field.wait(timeout=10)
+
+
+@pytest.mark.timeout(120)
+def test_malformed_joint_commands_are_dropped_and_the_sim_holds_its_step(ros):
+    node, executor = ros
+    scene = resolve_object('box')
+    sim = start('tactex_sim.sim_node', ('urdf_path', default_urdf_path()), ('object_mesh', scene.mesh_path))
+    try:
+        clocks = []
+        node.create_subscription(Clock, '/clock', lambda m: clocks.append(m.clock.nanosec + m.clock.sec * 10**9),
+                                 LOCKSTEP)
+        publisher = node.create_publisher(JointState, 'joint_commands', LOCKSTEP)
+        deadline = time.monotonic() + 30
+        while not clocks and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        assert clocks == [0]
+        bad = [JointState(name=['arm_x'], velocity=[math.nan]),
+               JointState(name=['arm_x', 'arm_y'], velocity=[0.1]),
+               JointState(name=['no_such_joint'], velocity=[0.1]),
+               JointState(name=['arm_x'], velocity=[math.inf])]
+        future = JointState(name=['arm_x'], velocity=[0.1])
+        future.header.stamp.sec = 5  # not the current step
+        for message in bad + [future]:
+            publisher.publish(message)
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert sim.poll() is None and clocks == [0]  # alive, and it did not step on bad input
+        publisher.publish(JointState(name=['arm_x'], velocity=[0.01]))  # a good command for step 0
+        end = time.monotonic() + 10.0
+        while len(clocks) < 2 and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert clocks[:2] == [0, 40_000_000]
+    finally:
+        sim.terminate()
+        sim.wait(timeout=10)
+
+
+@pytest.mark.parametrize('module, name, value', [
+    ('tactex_field.field_node', 'max_speed', '-1.0'),
+    ('tactex_field.field_node', 'default_strategy', 'teleport'),
+    ('tactex_sim.tactile_node', 'normal_source', 'guess'),
+    ('tactex_vmc.vmc_node', 'velocity_scale', '7.0'),
+])
+def test_out_of_range_parameters_stop_the_node_naming_the_parameter(module, name, value):
+    extra = [] if module != 'tactex_sim.tactile_node' and module != 'tactex_vmc.vmc_node' \
+        else [('urdf_path', default_urdf_path())]
+    process = start(module, *extra, (name, value))
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 2
+    assert name in output
