@@ -2,8 +2,9 @@
 
 Each sensor link of the hand description is either a fingertip sphere (collision ``<sphere>``, centred
 at the link origin) or a flat pad (collision ``<box>``, outward normal along the link's +z axis). As in the
-paper, the object's surface normal is *estimated from the sensor*, not measured: for a sphere it is the
-direction from the sphere centre to the sensed contact location, for a pad it is the pad's outward axis.
+paper, the object's outward surface normal is *estimated from the sensor*, not measured: the object touches
+the sensor face to face, so its normal is the sensor's surface normal reversed: for a sphere the direction
+from the sensed contact location to the sphere centre, for a pad the pad's inward axis (−z).
 ``normal_source='true'`` switches to the simulator's contact normal, for ablation.
 """
 
@@ -84,11 +85,11 @@ def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal
         if normal_source == 'true':
             normal = weights @ np.array([c['normal_on_object'] for c in group], dtype=float)
         elif sensor.kind == 'sphere':
-            normal = location - np.asarray(group[0]['sensor_position'], dtype=float)
+            normal = np.asarray(group[0]['sensor_position'], dtype=float) - location
         else:
-            normal = rotation_z_axis(group[0]['sensor_orientation'])
+            normal = -rotation_z_axis(group[0]['sensor_orientation'])
         norm = np.linalg.norm(normal)
-        normal = normal / norm if norm > 1e-12 else rotation_z_axis(group[0]['sensor_orientation'])
+        normal = normal / norm if norm > 1e-12 else -rotation_z_axis(group[0]['sensor_orientation'])
         location = location + rng.normal(0.0, position_noise, 3) if position_noise > 0 else location
         readings.append(SensorReading(sensor_id, True, location, normal, total))
     return readings

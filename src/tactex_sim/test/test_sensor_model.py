@@ -26,7 +26,8 @@ def test_sphere_normal_is_estimated_from_the_contact_location_on_the_sensor():
     readings = read_sensors(sensors, [contact(0, [0.0, 0.01, 0.0], 1.0, true_normal=(1, 0, 0))], 0.05, 0.0,
                             np.random.default_rng(0))
     assert readings[0].in_contact and not readings[1].in_contact
-    np.testing.assert_allclose(readings[0].normal, [0, 1, 0])
+    # the object touches the sphere at +y: its outward normal there points back to the sphere centre
+    np.testing.assert_allclose(readings[0].normal, [0, -1, 0])
     np.testing.assert_allclose(readings[0].position, [0, 0.01, 0])
 
 
@@ -34,7 +35,8 @@ def test_pad_normal_is_the_pad_axis_and_true_normals_are_an_option():
     sensors = sensors_from_urdf(URDF)
     rotated = (np.sin(np.pi / 4), 0, 0, np.cos(np.pi / 4))  # 90 deg about x: z axis -> -y
     raw = [contact(1, [0, 0, 0], 1.0, orientation=rotated, true_normal=(0, 0, 1))]
-    np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0))[1].normal, [0, -1, 0],
+    # the pad faces -y, so the object it touches faces +y
+    np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0))[1].normal, [0, 1, 0],
                                atol=1e-12)
     np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0), 'true')[1].normal,
                                [0, 0, 1])
@@ -59,3 +61,34 @@ def test_point_set_keeps_the_first_reading_per_voxel():
     p, n, stamps, ids = points.arrays()
     assert len(points) == 2 and stamps.tolist() == [0.0, 2.0] and ids.tolist() == [0, 1]
     np.testing.assert_allclose(n[0], [0, 0, 1])
+
+
+def test_estimated_normals_agree_with_the_simulator_on_a_real_contact():
+    """A fingertip pressed onto the box top: the sensor estimate and PyBullet's normal both point up (+z)."""
+    from tactex_sim.hand_description import default_urdf_path
+    from tactex_sim.objects import resolve_object
+    from tactex_sim.simulation import HandSimulation
+    box = resolve_object('box')
+    top = box.position[2] + 0.025
+    # straight fingers hanging 4 mm above the top (wrist to fingertip surface: 0.192 m), lowered slowly
+    sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation,
+                         {'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02})
+    velocities = np.zeros(len(sim.joint_names))
+    velocities[sim.joint_names.index('arm_z')] = -0.02
+    contacts = []
+    for _ in range(100):
+        sim.command(velocities)
+        sim.step()
+        contacts = sim.sensor_contacts()
+        if contacts:
+            break
+    sim.close()
+    assert contacts, 'the hand never touched the box'
+    sensors = sensors_from_urdf(open(default_urdf_path()).read())
+    touching = [r for r in read_sensors(sensors, contacts, 0.0, 0.0, np.random.default_rng(0)) if r.in_contact]
+    assert touching and all(sensors[r.sensor_id].kind == 'sphere' for r in touching)  # fingertips first
+    for reading in touching:
+        if reading.in_contact:
+            true = read_sensors(sensors, contacts, 0.0, 0.0, np.random.default_rng(0), 'true')[reading.sensor_id]
+            assert reading.normal @ true.normal > 0.7  # same hemisphere as the simulator's outward normal
+            assert true.normal[2] > 0.7
