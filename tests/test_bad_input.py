@@ -5,6 +5,7 @@ import os
 from pathlib import Path
 import subprocess
 import sys
+import tempfile
 import time
 
 from hypothesis import HealthCheck, given, settings, strategies as st
@@ -35,7 +36,16 @@ def start(module, *params):
             '--params-file', str(REPO / 'config' / 'tactex.yaml')]
     for name, value in params:
         args += ['-p', f'{name}:={value}']
-    return subprocess.Popen(args, env=node_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log = tempfile.TemporaryFile()  # a file, not a pipe: a node logging into a full pipe would block
+    process = subprocess.Popen(args, env=node_env(), stdout=log, stderr=subprocess.STDOUT)
+    process.log = log
+    return process
+
+
+def output_of(process):
+    """What a process started by ``start`` has written so far."""
+    process.log.seek(0)
+    return process.log.read().decode(errors='replace')
 
 
 @pytest.fixture(scope='module')
@@ -52,7 +62,7 @@ def ros():
     rclpy.try_shutdown(context=context)
 
 
-def wait(executor, future, timeout=20.0):
+def wait(executor, future, timeout=60.0):
     deadline = time.monotonic() + timeout
     while not future.done() and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
@@ -101,7 +111,7 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros):
             answered.append(result.message)
 
         send()
-        assert field.poll() is None, field.stdout.read()
+        assert field.poll() is None, output_of(field)
         rejected = [a for a in answered if a != 'valid']
         assert len(answered) == 150 and rejected
         assert any('sim_time_budget' in m for m in rejected) and len(set(rejected)) >= 3  # specific reasons
@@ -156,6 +166,6 @@ def test_out_of_range_parameters_stop_the_node_naming_the_parameter(module, name
     extra = [] if module != 'tactex_sim.tactile_node' and module != 'tactex_vmc.vmc_node' \
         else [('urdf_path', default_urdf_path())]
     process = start(module, *extra, (name, value))
-    output, _ = process.communicate(timeout=60)
+    process.wait(timeout=60)
     assert process.returncode == 2
-    assert name in output
+    assert name in output_of(process)

@@ -10,9 +10,22 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tactex_common</exec_depend>
   <exec_depend>tactex_interfaces</exec_depend>
+  <exec_depend>tactex_sim</exec_depend>
+  <exec_depend>tactex_vmc</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>pybullet</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -10,9 +10,17 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tactex_common</exec_depend>
   <exec_depend>tactex_interfaces</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>shape_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-open3d</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>tactex_bringup</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -53,6 +53,8 @@ def build_parser():
     explore.add_argument('--discovery', choices=('localhost', 'subnet'), default='localhost',
                          help='DDS discovery range (default: this host only)')
     explore.add_argument('--report', metavar='DIR', help='also write exploration.png (scene, point set, coverage)')
+    explore.add_argument('--foxglove', nargs='?', type=int, const=8765, default=0, metavar='PORT',
+                         help='serve the run live on a Foxglove WebSocket (default port 8765)')
     explore.add_argument('--no-progress', action='store_true', help='do not draw the progress bar')
     explore.set_defaults(handler=_explore)
 
@@ -68,7 +70,9 @@ def build_parser():
     exploration.add_argument('--out', default='bench/results')
     exploration.set_defaults(handler=_bench_exploration)
 
-    from tactex_bringup import cli_tools
+    from tactex_bringup import cli_grasp, cli_recog, cli_tools
+    cli_grasp.register(commands)
+    cli_recog.register(commands)
     cli_tools.register(commands)
     return parser
 
@@ -96,7 +100,8 @@ def _explore(args, console):
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
                              bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
                              namespace=args.namespace, params_file=args.params_file,
-                             discovery_range=args.discovery.upper(), progress=not args.no_progress)
+                             discovery_range=args.discovery.upper(), progress=not args.no_progress,
+                             foxglove_port=args.foxglove)
     progress = Progress(TextColumn('[bold]exploring'), BarColumn(), TextColumn('{task.fields[status]}'),
                         TimeElapsedColumn(), console=console, transient=True, disable=args.no_progress)
     state = {'task': None, 'samples': None, 'scored': None, 'coverage': 0.0}

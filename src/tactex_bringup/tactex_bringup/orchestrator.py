@@ -39,6 +39,8 @@ NODES = (  # (node name, module)
     ('tactile', 'tactex_sim.tactile_node'),
     ('field', 'tactex_field.field_node'),
     ('vmc', 'tactex_vmc.vmc_node'),
+    ('grasp', 'tactex_grasp.grasp_node'),
+    ('recognition', 'tactex_recog.recog_node'),
 )
 GRAPH_TOPICS = ('joint_states', 'raw_contacts', 'contacts', 'contact_cloud', 'rcp_states', 'rcp_targets',
                 'joint_commands', 'field_markers', 'exploration_status')
@@ -65,6 +67,7 @@ class ExploreOptions:
     discovery_range: str = 'LOCALHOST'
     startup_timeout: float = 60.0
     progress: bool = True
+    foxglove_port: int = 0     # 0: no live view
     extra: dict = field(default_factory=dict)   # extra node parameters: {node: {name: value}}
 
 
@@ -116,7 +119,7 @@ def _run_parameters(options, scene, bag_path):
         'tactile': {'urdf_path': urdf, 'seed': int(options.seed)},
         'field': {},
         'vmc': {'urdf_path': urdf},
-        'recorder': {'bag_path': str(bag_path), 'use_sim_time': True},
+        'recorder': {'bag_path': str(bag_path), 'use_sim_time': True, 'foxglove_port': int(options.foxglove_port)},
     }
     for node, values in options.extra.items():
         params.setdefault(node, {}).update(values)

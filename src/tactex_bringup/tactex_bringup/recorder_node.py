@@ -1,4 +1,7 @@
-"""Bag recorder node: subscribes to every selected topic as it appears and writes the raw CDR to an MCAP bag."""
+"""Bag recorder node: subscribes to every selected topic as it appears and writes the raw CDR to an MCAP bag.
+
+With ``foxglove_port`` set it also mirrors every recorded message to a Foxglove WebSocket server (live view).
+"""
 
 import importlib
 import signal
@@ -8,7 +11,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from tactex_bringup.bag_io import BagWriter, topic_selected
+from tactex_bringup.bag_io import BagWriter, build_typestore, topic_selected
+from tactex_bringup.foxglove_bridge import FoxgloveMirror
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 
@@ -52,6 +56,7 @@ class Recorder(Node):
     def __init__(self):
         super().__init__('recorder')
         self._bag = None
+        self._mirror = None
         bag_path = declare(self, 'bag_path', '', 'Bag directory to create; must not exist yet')
         period = declare(self, 'discovery_period', 0.1, 'Topic discovery period, wall clock [s]',
                          minimum=0.01, maximum=60.0)
@@ -59,19 +64,36 @@ class Recorder(Node):
                                        'Also record hidden topics (a name token starting with _)')
         self._prefixes = declare(self, 'topic_prefixes', ['/'],
                                  "Record topics under any of these absolute namespaces; '/' records all")
+        foxglove_port = declare(self, 'foxglove_port', 0,
+                                'Also serve the recorded topics live on this Foxglove WebSocket port '
+                                '(127.0.0.1); 0 = off', minimum=0, maximum=65535)
         if not bag_path:
             raise ValueError("parameter 'bag_path' is required")
         if not self._prefixes or any(not prefix.startswith('/') for prefix in self._prefixes):
             raise ValueError(f"parameter 'topic_prefixes' = {self._prefixes!r}: each must start with '/'")
         self._subscriptions_by_topic = {}
         self._skipped = set()
+        self._typestore = build_typestore()
+        if foxglove_port:
+            # Before the bag, so a port in use leaves no bag directory behind.
+            mirror = FoxgloveMirror(name='tactex recorder')
+            try:
+                mirror.start(foxglove_port)
+            except OSError as error:
+                raise ValueError(f"parameter 'foxglove_port': {error}") from None
+            self._mirror = mirror
         try:
-            self._bag = BagWriter(bag_path)
+            self._bag = BagWriter(bag_path, typestore=self._typestore)
         except FileExistsError as error:
             raise ValueError(f"parameter 'bag_path': {error}") from None
+        finally:
+            if self._bag is None:
+                self._close_mirror()  # the constructor fails, so destroy_node will not run
         # Steady clock: with use_sim_time a ROS-time timer would only fire when /clock ticks.
         self.create_timer(period, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'recording into {bag_path}')
+        if self._mirror is not None:
+            self.get_logger().info(f'serving Foxglove WebSocket on ws://localhost:{self._mirror.port}')
 
     def _discover(self):
         for topic, types in self.get_topic_names_and_types():
@@ -92,6 +114,9 @@ class Recorder(Node):
             reason = f'it has several types {types}' if len(types) > 1 else f'type {msgtype} is unknown'
             self.get_logger().warning(f'not recording {topic}: {reason}')
             return
+        if self._mirror is not None:
+            definition, _ = self._typestore.generate_msgdef(msgtype, ros_version=2)  # the bag knows it
+            self._mirror.add_topic(topic, msgtype, definition)
         qos = _subscription_qos(publishers)
         self._subscriptions_by_topic[topic] = self.create_subscription(
             msg_class, topic, partial(self._on_message, topic), qos, raw=True)
@@ -101,10 +126,30 @@ class Recorder(Node):
     def _on_message(self, topic, data):
         # The node clock: sim time with use_sim_time (0 until the first /clock, which is sim time 0 of a
         # tactex run), else the system clock, as `ros2 bag record --use-sim-time` does.
-        self._bag.write(topic, self.get_clock().now().nanoseconds, data)
+        time_ns = self.get_clock().now().nanoseconds
+        self._bag.write(topic, time_ns, data)
+        if self._mirror is not None:
+            self._mirror.log(topic, data, time_ns)
+
+    def _close_mirror(self):
+        mirror, self._mirror = self._mirror, None
+        if mirror is not None:
+            mirror.close()
 
     def destroy_node(self):
-        """Finalise the bag (summary, metadata.yaml), then destroy the node."""
+        """Finalise the bag (summary, metadata.yaml), stop the Foxglove server, then destroy the node."""
+        try:
+            summary = self._close_bag()
+        finally:
+            self._close_mirror()
+        super().destroy_node()
+        # Logged after destruction, when the node's /rosout publisher is gone: after a signal its
+        # context is shut down and publishing the log to /rosout would fail.
+        if summary:
+            self.get_logger().info(summary)
+
+    def _close_bag(self):
+        """Drain the queues into the bag and close it; return the summary line (None without a bag)."""
         summary = None
         if self._bag is not None:
             # A second Ctrl-C (a terminal signals the whole process group, then the orchestrator stops its
@@ -119,11 +164,7 @@ class Recorder(Node):
             summary = (f'closed {self._bag.path}: {sum(counts.values())} messages on {len(counts)} topics '
                        f'({drained} taken from the queues at shutdown)')
             self._bag = None
-        super().destroy_node()
-        # Logged after destruction, when the node's /rosout publisher is gone: after a signal its
-        # context is shut down and publishing the log to /rosout would fail.
-        if summary:
-            self.get_logger().info(summary)
+        return summary
 
     def _drain(self):
         """Write the messages received but not yet taken by the executor; return how many.

@@ -16,7 +16,6 @@ import math
 import time
 
 import numpy as np
-from shapely.affinity import translate
 from shapely.geometry import Polygon
 
 from tactex_grasp.faces import FaceParameters, grow_faces, plane_basis
@@ -27,17 +26,19 @@ FILTERS = ('parallelism', 'face_size', 'mutual_visibility', 'face_distance', 'ap
 @dataclass(frozen=True)
 class GraspParameters:
     """Every threshold of the planner. ``tactex_grasp.hand_model.default_parameters`` derives the hand-dependent
-    ones (face size, overlap, distance) from the hand URDF; the numbers here are those of the tactex hand."""
+    ones (face size, overlap, distance, axis tilt) from the hand URDF; the numbers here are hand-agnostic
+    fallbacks for tests and tools."""
 
-    neighbour_radius: float = 0.012       # region growing: neighbour graph radius [m]
+    neighbour_count: int = 12             # region growing: nearest neighbours linked per point
+    neighbour_radius: float = 0.025       # region growing: ... up to this distance [m]
     max_normal_angle: float = 0.35        # region growing: normal deviation from the face normal [rad]
     max_plane_distance: float = 0.004     # region growing: point-to-plane distance [m]
-    min_face_points: int = 6              # region growing: smallest face [points]
-    outline_radius: float = 0.003         # boundary polygon grown by this (half the contact spacing) [m]
+    min_face_points: int = 4              # region growing: smallest face [points]
+    outline_radius: float = 0.005         # boundary polygon grown by this (half the contact spacing) [m]
     max_parallel_angle: float = 0.35      # parallelism: largest angle between one normal and the other's reverse [rad]
-    min_face_area: float = 2.3e-4         # face size: smaller face at least this (a fingertip's patch) [m^2]
+    min_face_area: float = 0.8e-4         # face size: smaller face at least this (a fingertip's patch) [m^2]
     max_face_area: float = 0.036          # face size: larger face at most this (what the hand can span) [m^2]
-    min_overlap_area: float = 1.1e-4      # mutual visibility: overlap in the grasping plane at least this [m^2]
+    min_overlap_area: float = 0.4e-4      # mutual visibility: overlap in the grasping plane at least this [m^2]
     min_width: float = 0.01               # face distance: at least this (fingertips must fit between) [m]
     max_width: float = 0.11               # face distance: at most the hand's thumb-finger spread [m]
     min_axis_tilt: float = 0.6            # approach: grasp axis at least this far from the approach hint [rad]
@@ -45,11 +46,13 @@ class GraspParameters:
 
     def face_parameters(self):
         """The region-growing part."""
-        return FaceParameters(neighbour_radius=self.neighbour_radius, max_angle=self.max_normal_angle,
-                              max_plane_distance=self.max_plane_distance, min_points=self.min_face_points)
+        return FaceParameters(neighbour_count=self.neighbour_count, neighbour_radius=self.neighbour_radius,
+                              max_angle=self.max_normal_angle, max_plane_distance=self.max_plane_distance,
+                              min_points=self.min_face_points)
 
 
 PARAMETER_NAMES = tuple(f.name for f in fields(GraspParameters) if f.name != 'approach_hint')
+_INTEGER_PARAMETERS = ('neighbour_count', 'min_face_points')
 
 
 def check_parameters(params):
@@ -64,8 +67,9 @@ def check_parameters(params):
     for angle in ('max_normal_angle', 'max_parallel_angle', 'min_axis_tilt'):
         if getattr(params, angle) > math.pi / 2:
             return f"parameter '{angle}' must be at most pi/2 rad, got {getattr(params, angle)!r}"
-    if params.min_face_points < 3 or params.min_face_points != int(params.min_face_points):
-        return f"parameter 'min_face_points' must be an integer >= 3, got {params.min_face_points!r}"
+    for name, least in (('min_face_points', 3), ('neighbour_count', 1)):
+        if getattr(params, name) < least or getattr(params, name) != int(getattr(params, name)):
+            return f"parameter '{name}' must be an integer >= {least}, got {getattr(params, name)!r}"
     if params.min_face_area > params.max_face_area:
         return f"'min_face_area' ({params.min_face_area}) exceeds 'max_face_area' ({params.max_face_area})"
     if params.min_width >= params.max_width:
@@ -76,6 +80,11 @@ def check_parameters(params):
     return ''
 
 
+def replace_parameters(params, values):
+    """``params`` with the fields in ``values`` (a dict) replaced, integers kept integers."""
+    return replace(params, **{n: (int(v) if n in _INTEGER_PARAMETERS else v) for n, v in values.items()})
+
+
 def with_overrides(params, names, values):
     """``params`` with the named fields replaced (ValueError for unknown names or a length mismatch)."""
     if len(names) != len(values):
@@ -83,9 +92,9 @@ def with_overrides(params, names, values):
     unknown = [n for n in names if n not in PARAMETER_NAMES]
     if unknown:
         raise ValueError(f"unknown parameter(s) {unknown}; known: {', '.join(PARAMETER_NAMES)}")
-    changes = {n: (int(v) if n == 'min_face_points' and float(v).is_integer() else float(v))
-               for n, v in zip(names, values)}
-    return replace(params, **changes)
+    # A non-integer count stays a float so check_parameters can name it.
+    return replace(params, **{n: (int(v) if n in _INTEGER_PARAMETERS and float(v).is_integer() else float(v))
+                              for n, v in zip(names, values)})
 
 
 @dataclass(frozen=True)
@@ -140,8 +149,8 @@ def grasping_frame(face_a, face_b):
 
 def _projected(face, basis, origin):
     """The face's boundary polygon projected along the grasp axis into the grasping plane."""
-    coords = (face.boundary() - origin) @ basis.T
-    polygon = Polygon(coords).buffer(0)
+    # An affine image of a convex polygon is convex, so it needs no repair unless it degenerates.
+    polygon = Polygon((face.boundary() - origin) @ basis.T)
     return polygon if polygon.is_valid else Polygon()
 
 
@@ -187,21 +196,18 @@ def _plane_hit(point, axis, face):
     return point + t * axis
 
 
-def evaluate_pair(face_a, face_b, index_a, index_b, params, debug=None):
+def evaluate_pair(face_a, face_b, index_a, index_b, params):
     """Run the pipeline on one ordered pair; return an Affordance or None when a filter rejects it."""
     outputs = {'parallelism': parallelism(face_a, face_b, params)}
     if not outputs['parallelism']:
         return None
-    if debug is not None: debug['par'] += 1
     outputs['face_size'] = face_size(face_a, face_b, params)
     if not outputs['face_size']:
         return None
-    if debug is not None: debug['size'] += 1
     visibility, overlap = mutual_visibility(face_a, face_b, params)
     outputs['mutual_visibility'] = visibility
     if not visibility:
         return None
-    if debug is not None: debug['vis'] += 1
     axis, origin, basis = grasping_frame(face_a, face_b)
     centre = np.asarray(overlap.centroid.coords[0])
     midpoint = origin + centre @ basis

@@ -14,6 +14,7 @@ float64 parallelism                    # filter outputs, in pipeline order (each
 float64 face_size
 float64 mutual_visibility
 float64 face_distance
+float64 approach_filter                # optional fifth filter (grasp axis against the approach hint); 0: off
 float64 score                          # sum of the filter outputs
 float64 width                          # distance between the faces along the grasp axis [m]
 float64 overlap_area                   # area of the faces' overlap in the grasping plane [m^2]

@@ -125,40 +125,46 @@ def _gradient(local, sizes, e1, e2):
                      (2.0 / e1) * q[:, 2] ** (2.0 / e1 - 1.0) * sign[:, 2] / sizes[2]], axis=1)
 
 
-def _population_cost(population, points, normals, cap):
-    """Truncated radial (+ normal) cost of every candidate column of ``population`` (11×M) at once."""
-    x = population.T
-    matrices = Rotation.from_rotvec(x[:, 8:11]).as_matrix()           # M×3×3
-    local = np.einsum('nj,mjk->mnk', points, matrices) - np.einsum('mj,mjk->mk', x[:, 5:8], matrices)[:, None]
+def _batch_residuals(x, points, normals):
+    """Residuals (M×K) of M parameter vectors (M×11): radial distances, then weighted normal errors."""
+    matrices = Rotation.from_rotvec(x[:, 8:11]).as_matrix()                       # M×3×3, local to world
+    local = (points[None] - x[:, None, 5:8]) @ matrices
     sizes = x[:, None, 0:3]
     e1, e2 = x[:, None, 3], x[:, None, 4]
-    q = np.abs(local) / sizes
-    xy = q[..., 0] ** (2.0 / e2) + q[..., 1] ** (2.0 / e2)
-    f = np.maximum(xy ** (e2 / e1) + q[..., 2] ** (2.0 / e1), 1e-300)
+    q = np.maximum(np.abs(local) / sizes, 1e-12)
+    qx, qy, qz = q[..., 0] ** (2.0 / e2), q[..., 1] ** (2.0 / e2), q[..., 2] ** (2.0 / e1)
+    xy = qx + qy
+    f = np.maximum(xy ** (e2 / e1) + qz, 1e-300)
     radial = np.linalg.norm(local, axis=-1) * np.abs(1.0 - f ** (-e1 / 2.0))
-    cost = np.minimum(radial, cap)
-    if normals is not None:
-        # Outward direction of the model is the sign of the local coordinates weighted like the gradient;
-        # the cheap proxy q**(2/e-1) keeps the search fast, refinement uses the exact gradient.
-        g = np.stack([q[..., 0] ** (2.0 / e2 - 1.0) / sizes[..., 0],
-                      q[..., 1] ** (2.0 / e2 - 1.0) / sizes[..., 1],
-                      q[..., 2] ** (2.0 / e1 - 1.0) / sizes[..., 2]], axis=-1) * np.sign(local)
-        g /= np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-300)
-        local_normals = np.einsum('nj,mjk->mnk', normals, matrices)
-        angle = np.linalg.norm(g - local_normals, axis=-1)
-        cost = cost + np.minimum(_NORMAL_WEIGHT * angle, cap)
-    return cost.mean(axis=1)
+    if normals is None:
+        return radial
+    # Gradient of F up to the common factor 2/e1 (it is normalised): q**(2/e) / (local coordinate).
+    common = xy ** (e2 / e1 - 1.0)
+    safe = np.where(np.abs(local) < 1e-12, 1e-12, local)
+    gradient = np.stack([common * qx / safe[..., 0], common * qy / safe[..., 1], qz / safe[..., 2]], axis=-1)
+    gradient /= np.maximum(np.linalg.norm(gradient, axis=-1, keepdims=True), 1e-300)
+    local_normals = normals[None] @ matrices
+    return np.concatenate([radial, _NORMAL_WEIGHT * np.linalg.norm(gradient - local_normals, axis=-1)], axis=1)
+
+
+def _population_cost(population, points, normals, cap):
+    """Truncated mean residual of every candidate column of ``population`` (11×M), evaluated at once."""
+    return np.minimum(_batch_residuals(population.T, points, normals), cap).mean(axis=1)
 
 
 def _residuals(x, points, normals):
-    model_local = (points - x[5:8]) @ Rotation.from_rotvec(x[8:11]).as_matrix()
-    radial = _radial_distance(model_local, x[0:3], x[3], x[4])
-    if normals is None:
-        return radial
-    gradient = _gradient(model_local, x[0:3], x[3], x[4])
-    gradient /= np.maximum(np.linalg.norm(gradient, axis=1, keepdims=True), 1e-300)
-    local_normals = normals @ Rotation.from_rotvec(x[8:11]).as_matrix()
-    return np.concatenate([radial, _NORMAL_WEIGHT * np.linalg.norm(gradient - local_normals, axis=1)])
+    return _batch_residuals(x[None], points, normals)[0]
+
+
+_TYPICAL = np.array([0.01] * 3 + [0.1] * 2 + [0.01] * 3 + [0.1] * 3)
+
+
+def _jacobian(x, points, normals):
+    """Forward-difference Jacobian with all 11 perturbations evaluated in one batch."""
+    steps = 1.5e-8 * np.maximum(np.abs(x), _TYPICAL)
+    batch = np.vstack([x, x + np.diag(steps)])
+    values = _batch_residuals(batch, points, normals)
+    return ((values[1:] - values[0]) / steps[:, None]).T
 
 
 def search_bounds(points):
@@ -181,25 +187,32 @@ def _normal_center(points, normals):
 
 
 def _initial_guesses(points, normals, bounds):
-    """Moment-based guesses (PCA axes about the centroid and about the normals' meeting point)."""
-    centers = [points.mean(axis=0)]
-    if normals is not None:
-        centers.append(_normal_center(points, normals))
+    """Moment-based guesses, each of the three axes taken as z, with round (ε = 1) and boxy (ε = 0.3)
+    exponents: PCA axes of the points about their centroid; with normals, PCA axes about the normals'
+    meeting point and the eigenvectors of the normals' scatter (for a box they are its face normals)."""
+    center_bounds = ([b[0] for b in bounds[5:8]], [b[1] for b in bounds[5:8]])
+    if normals is None:
+        frames = [(points.mean(axis=0), None)]
+    else:
+        center = np.clip(_normal_center(points, normals), *center_bounds)
+        frames = [(center, None), (center, np.linalg.eigh(normals.T @ normals)[1])]
     guesses = []
-    for center in centers:
-        center = np.clip(center, [b[0] for b in bounds[5:8]], [b[1] for b in bounds[5:8]])
-        _, _, axes = np.linalg.svd(points - center, full_matrices=False)
-        axes = axes.T
-        if np.linalg.det(axes) < 0:
-            axes[:, 2] *= -1.0
-        local = (points - center) @ axes
-        sizes = np.clip(np.abs(local).max(axis=0), bounds[0][0], bounds[0][1])
-        rotvec = Rotation.from_matrix(axes).as_rotvec()
-        guesses.append(np.concatenate([sizes, [1.0, 1.0], center, rotvec]))
+    for center, axes in frames:
+        if axes is None:
+            axes = np.linalg.svd(points - center, full_matrices=False)[2].T
+        for shift in range(3):
+            frame = np.roll(axes, shift, axis=1)
+            if np.linalg.det(frame) < 0:
+                frame[:, 2] *= -1.0
+            sizes = np.clip(np.abs((points - center) @ frame).max(axis=0), bounds[0][0], bounds[0][1])
+            rotvec = Rotation.from_matrix(frame).as_rotvec()
+            for epsilon in (1.0, 0.3):
+                guesses.append(np.concatenate([sizes, [epsilon, epsilon], center, rotvec]))
     return guesses
 
 
-def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_generations=60, popsize=8):
+def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_generations=10, popsize=6,
+                     max_refinements=40):
     """Fit a superquadric to ``points`` (N×3 [m]), optionally using outward unit ``normals`` (N×3).
 
     ``outlier_scale`` [m] is the soft threshold of the robust loss (default 1.5 % of the point set's
@@ -233,21 +246,44 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
     lower, upper = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
     population = lower + rng.random((popsize * len(bounds), len(bounds))) * (upper - lower)
     population[:len(guesses)] = np.clip(guesses, lower, upper)
-    # The search sees at most 120 points: enough to locate the basin, and it keeps the fit fast.
-    subset = rng.choice(len(points), size=min(len(points), 120), replace=False)
+    # The search sees at most 80 points: enough to locate the basin, and it keeps the fit fast.
+    subset = rng.choice(len(points), size=min(len(points), 80), replace=False)
+    sample = (points[subset], None if normals is None else normals[subset])
+    cap = 4.0 * scale
     search = differential_evolution(
-        _population_cost, bounds, args=(points[subset], None if normals is None else normals[subset], 4 * scale),
-        init=population, maxiter=max_generations, tol=1e-4, mutation=(0.5, 1.0), recombination=0.9,
-        rng=np.random.default_rng(seed), polish=False, vectorized=True, updating='deferred')
+        _population_cost, bounds, args=sample + (cap,), init=population, maxiter=max_generations, tol=1e-4,
+        mutation=(0.5, 1.0), recombination=0.9, rng=np.random.default_rng(seed), polish=False,
+        vectorized=True, updating='deferred')
 
-    refined = least_squares(_residuals, search.x, args=(points, normals), bounds=(lower, upper),
-                            loss='soft_l1', f_scale=scale, x_scale='jac', max_nfev=200)
+    # The rotation vector is valid anywhere; wide bounds keep the refinement off the search box's edge.
+    lower[8:], upper[8:] = -2 * np.pi, 2 * np.pi
+    arguments = dict(jac=_jacobian, bounds=(lower, upper), x_scale='jac')
+    # Short local descents from the search's best and from every moment guess, on the search sample: boxy
+    # shapes have narrow basins that the evolution alone often misses (measured on synthetic half views).
+    starts = [least_squares(_residuals, x0, args=sample, loss='cauchy', f_scale=scale, max_nfev=8, **arguments)
+              for x0 in [search.x] + list(np.clip(guesses, lower, upper))]
+    start = min(starts, key=lambda r: _population_cost(r.x[:, None], *sample, cap)[0])
+    evaluations = search.nfev + sum(r.nfev for r in starts)
+    # Cauchy loss on every point (it all but ignores gross outliers), then a soft-L1 refit on the inliers it
+    # finds, whose threshold follows the residual spread (MAD) rather than a guess of the noise.
+    arguments['max_nfev'] = max_refinements
+    refined = least_squares(_residuals, start.x, args=(points, normals), loss='cauchy', f_scale=scale,
+                            **arguments)
+    radial = Superquadric.from_vector(refined.x).radial_distance(points)
+    threshold = float(np.clip(3.0 * 1.4826 * np.median(radial), 0.2 * scale, 3.0 * scale))
+    inliers = radial < threshold
+    evaluations += refined.nfev
+    if inliers.sum() >= MIN_POINTS:
+        refined = least_squares(_residuals, refined.x,
+                                args=(points[inliers], None if normals is None else normals[inliers]),
+                                loss='soft_l1', f_scale=threshold, **arguments)
+        evaluations += refined.nfev
     model = Superquadric.from_vector(refined.x)
     radial = model.radial_distance(points)
-    inliers = radial < 3.0 * scale
+    inliers = radial < threshold
     error = float(radial[inliers].mean()) if np.any(inliers) else float(radial.mean())
     return SuperquadricFit(model=model, error=error, inlier_fraction=float(inliers.mean()),
-                           evaluations=int(search.nfev + refined.nfev))
+                           evaluations=int(evaluations))
 
 
 def sample_surface(model, count, rng):

@@ -1,0 +1,273 @@
+"""``tactex grasps`` and ``tactex grasp-test``: grasp affordances of a recorded exploration, and their lift test.
+
+``grasps`` feeds the bag's final oriented point set to the grasp node's service (a node started here in a
+private ROS domain, or with ``--live`` the one of a running graph) and prints the ranking. ``grasp-test``
+realises the best affordances in a fresh PyBullet world with the object dynamic, lifts and reports the success.
+"""
+
+import json
+import math
+from pathlib import Path
+import tempfile
+import time
+
+import numpy as np
+from rich.table import Table
+
+EXIT_USAGE = 2
+EXIT_FAILURE = 1
+SERVICE = 'get_grasp_affordances'
+
+
+class InputError(ValueError):
+    """A command-line input is unusable; the message names it."""
+
+
+def _positive_int(text):
+    import argparse
+    value = int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f'must be a positive integer, got {text}')
+    return value
+
+
+def register(subparsers):
+    """Add the ``grasps`` and ``grasp-test`` sub-commands."""
+    grasps = subparsers.add_parser('grasps', help='grasp affordances of a bag\'s final point set')
+    grasps.add_argument('bag', help='bag directory of an exploration')
+    grasps.add_argument('--top', type=_positive_int, default=5, help='show this many affordances')
+    grasps.add_argument('--report', help='write grasps.png into this directory')
+    grasps.add_argument('--json', help='write the ranked list (score, filters, grasp points) to this file')
+    grasps.add_argument('--live', action='store_true',
+                        help='call the grasp service of a running graph instead of starting a node')
+    grasps.add_argument('--namespace', default='/tactex', help='namespace of the grasp node')
+    grasps.add_argument('--timeout', type=float, default=60.0, help='seconds to wait for the service')
+    grasps.set_defaults(handler=grasps_command)
+    test = subparsers.add_parser('grasp-test', help='lift-test the best affordances of a bag in simulation')
+    test.add_argument('bag', help='bag directory of an exploration')
+    test.add_argument('--trials', type=_positive_int, default=5,
+                      help='trials: the explored pose, then small seeded pose perturbations')
+    test.add_argument('--seed', type=int, default=0, help='seed of the pose perturbations')
+    test.add_argument('--friction', type=float, default=1.0, help='friction coefficient of object and hand')
+    test.add_argument('--mass', type=float, default=0.15, help='object mass [kg]')
+    test.add_argument('--json', help='write trials, top1_success_rate, top3_success_rate and details here')
+    test.set_defaults(handler=grasp_test_command)
+
+
+# ---- shared -------------------------------------------------------------------------------------------------
+def final_point_set(bag):
+    """(points, normals) of the last contact_cloud message of ``bag``; InputError when there is none."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    from tactex_common.conversions import cloud_from_msg
+
+    path = Path(bag)
+    if not (path / 'metadata.yaml').is_file():
+        raise InputError(f'not a bag directory: {bag}')
+    # Only the cloud topic is decoded (a standard type), so bags of older custom interfaces still read.
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    last = None
+    try:
+        with Reader(path) as reader:
+            clouds = [c for c in reader.connections if c.topic.rsplit('/', 1)[-1] == 'contact_cloud'
+                      and c.msgtype == 'sensor_msgs/msg/PointCloud2']
+            for connection, _, rawdata in reader.messages(connections=clouds):
+                last = (connection, rawdata)
+        if last is None:
+            raise InputError(f'bag {bag} holds no contact_cloud message')
+        msg = typestore.deserialize_cdr(last[1], last[0].msgtype)
+        points, normals, _, _ = cloud_from_msg(msg)
+    except InputError:
+        raise
+    except Exception as error:  # rosbags raises many kinds for a damaged bag  # noqa: BLE001
+        raise InputError(f'cannot read bag {bag}: {error}') from None
+    return points, normals
+
+
+def _affordance_records(response):
+    from tactex_common.conversions import xyz
+    from tactex_grasp.grasp_msgs import affordance_dict
+
+    records = []
+    for rank, msg in enumerate(response.affordances, start=1):
+        record = affordance_dict(msg, rank)
+        record['boundaries'] = [[xyz(p).tolist() for p in msg.boundary_a], [xyz(p).tolist() for p in msg.boundary_b]]
+        records.append(record)
+    return records
+
+
+# ---- grasps -------------------------------------------------------------------------------------------------
+def request_affordances(points, normals, max_results, namespace, live, timeout, log_dir):
+    """Call the grasp service with the point set; start a grasp node in a private domain unless ``live``."""
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import Header
+
+    from tactex_bringup.processes import DomainLease, NodeProcess, ros_environment, stop_all
+    from tactex_common.conversions import cloud_to_msg
+    from tactex_interfaces.srv import GetGraspAffordances
+
+    lease, processes, context, node = None, [], rclpy.Context(), None
+    try:
+        if live:
+            rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+        else:
+            lease = DomainLease()
+            env = ros_environment(lease.domain_id)
+            processes.append(NodeProcess('grasp', 'tactex_grasp.grasp_node', ['-r', f'__ns:={namespace}'], env,
+                                         Path(log_dir) / 'grasp.log'))
+            rclpy.init(context=context, domain_id=lease.domain_id, signal_handler_options=SignalHandlerOptions.NO)
+        node = Node('grasps_cli', namespace=namespace, context=context)
+        client = node.create_client(GetGraspAffordances, SERVICE)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + timeout
+        while not client.service_is_ready():
+            executor.spin_once(timeout_sec=0.1)
+            if processes and not processes[0].alive():
+                raise RuntimeError(f'the grasp node exited:\n{processes[0].tail()}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'service {namespace.rstrip("/")}/{SERVICE} not available within {timeout:.0f} s')
+        count = len(points)
+        request = GetGraspAffordances.Request(
+            cloud=cloud_to_msg(points, normals, np.zeros(count), np.zeros(count, dtype=int), Header(frame_id='world')),
+            max_results=int(max_results))
+        future = client.call_async(request)
+        executor.spin_until_future_complete(future, timeout_sec=max(1.0, deadline - time.monotonic()))
+        if not future.done():
+            raise RuntimeError('the grasp service did not answer in time')
+        executor.shutdown()
+        return future.result()
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        stop_all(processes)
+        if lease is not None:
+            lease.release()
+
+
+def grasps_command(args, console):
+    """``tactex grasps BAG``: print (and optionally save) the ranked grasp affordances."""
+    try:
+        points, normals = final_point_set(args.bag)
+        if args.report and Path(args.report).exists() and not Path(args.report).is_dir():
+            raise InputError(f'--report {args.report} is not a directory')
+    except InputError as error:
+        console.print(f'tactex grasps: {error}', style='red', highlight=False)
+        return EXIT_USAGE
+    with tempfile.TemporaryDirectory(prefix='tactex-grasps-') as log_dir:
+        try:
+            response = request_affordances(points, normals, args.top, args.namespace, args.live, args.timeout,
+                                           log_dir)
+        except RuntimeError as error:
+            console.print(f'tactex grasps: {error}', style='red', highlight=False)
+            return EXIT_FAILURE
+    if not response.success:
+        console.print(f'tactex grasps: the planner refused the point set: {response.message}', style='red',
+                      highlight=False)
+        return EXIT_FAILURE
+    records = _affordance_records(response)
+    table = Table(title=f'grasp affordances: {args.bag}', caption=response.message)
+    for column in ('rank', 'score', 'filters p/s/v/d/a', 'width', 'grasp points a | b [mm]'):
+        table.add_column(column, justify='right')
+    for r in records:
+        filters = '/'.join(f'{v:.2f}' for v in r['filters'].values())
+        table.add_row(str(r['rank']), f"{r['score']:.2f}", filters, f"{r['width'] * 1e3:.0f} mm",
+                      f"{_fmt(r['grasp_points'][0])} | {_fmt(r['grasp_points'][1])}")
+    console.print(table)
+    if args.json:
+        Path(args.json).write_text(json.dumps([{k: v for k, v in r.items() if k != 'boundaries'} for r in records],
+                                              indent=2))
+    if args.report:
+        from tactex_grasp.report import render
+        Path(args.report).mkdir(parents=True, exist_ok=True)
+        target = Path(args.report) / 'grasps.png'
+        render(target, points, records, title=f'{Path(args.bag).name}: {len(records)} grasp affordances')
+        console.print(f'report: {target}')
+    return 0
+
+
+def _fmt(vector):
+    return ' '.join(f'{v * 1e3:.0f}' for v in vector)
+
+
+# ---- grasp-test ---------------------------------------------------------------------------------------------
+def perturbations(trials, seed, position=0.005, yaw=math.radians(5.0)):
+    """Object pose offsets (dx, dy, yaw) of the trials: the explored pose first, then seeded uniform ones."""
+    rng = np.random.default_rng(seed)
+    offsets = [(0.0, 0.0, 0.0)]
+    for _ in range(trials - 1):
+        offsets.append((float(rng.uniform(-position, position)), float(rng.uniform(-position, position)),
+                        float(rng.uniform(-yaw, yaw))))
+    return offsets
+
+
+def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
+    """Plan on the bag's final point set and lift-test the ``top`` best affordances in each trial.
+
+    Returns the JSON-ready result: trials, top1_success_rate, top3_success_rate (a trial succeeds within the
+    top 3 when one of the three best lifts), and per-trial outcomes.
+    """
+    from tactex_grasp.affordances import plan_grasps
+    from tactex_grasp.execution import TrialConfig, run_trial
+    from tactex_grasp.hand_model import PinchModel, default_parameters
+    from tactex_sim.hand_description import default_urdf_path
+
+    summary_path = Path(bag) / 'summary.json'
+    if not summary_path.is_file():
+        raise InputError(f'bag {bag} has no summary.json (object mesh and pose)')
+    summary = json.loads(summary_path.read_text())
+    points, normals = final_point_set(bag)
+    urdf = str(default_urdf_path())
+    pinch, params = planner or (None, None)
+    if pinch is None:
+        pinch = PinchModel(urdf)
+        params = default_parameters(urdf, pinch)
+    result = plan_grasps(points, normals, params, max_results=top)
+    scene = (summary['object_mesh'], summary['object_scale'], summary['object_pose']['position'],
+             summary['object_pose']['orientation_xyzw'])
+    outcomes = []
+    for offset in perturbations(trials, seed):
+        ranks = []
+        for affordance in result.affordances:
+            outcome = run_trial(urdf, pinch, scene, (affordance.grasp_point_a, affordance.grasp_point_b,
+                                                     affordance.approach), config or TrialConfig(), offset, points)
+            ranks.append({'success': outcome.success, 'lifted': round(outcome.lifted, 4), 'reason': outcome.reason})
+            if outcome.success:
+                break
+        outcomes.append({'offset': offset, 'ranks': ranks})
+    top1 = [bool(o['ranks']) and o['ranks'][0]['success'] for o in outcomes]
+    topk = [any(r['success'] for r in o['ranks']) for o in outcomes]
+    return {'bag': str(bag), 'object': summary.get('object'), 'seed': summary.get('seed'),
+            'contacts': len(points), 'faces': len(result.faces), 'affordances': len(result.affordances),
+            'plan_time_s': result.compute_time, 'trials': trials,
+            'top1_success_rate': float(np.mean(top1)), 'top3_success_rate': float(np.mean(topk)),
+            'results': outcomes}
+
+
+def grasp_test_command(args, console):
+    """``tactex grasp-test BAG``: lift success of the best affordances over perturbed trials."""
+    from tactex_grasp.execution import TrialConfig
+
+    if not (math.isfinite(args.friction) and args.friction > 0 and math.isfinite(args.mass) and args.mass > 0):
+        console.print('tactex grasp-test: --friction and --mass must be positive numbers', style='red')
+        return EXIT_USAGE
+    try:
+        report = lift_test(args.bag, args.trials, args.seed, TrialConfig(object_mass=args.mass,
+                                                                         friction=args.friction))
+    except InputError as error:
+        console.print(f'tactex grasp-test: {error}', style='red', highlight=False)
+        return EXIT_USAGE
+    table = Table(title=f'grasp test: {args.bag}')
+    table.add_column('quantity')
+    table.add_column('value', justify='right')
+    for key in ('object', 'contacts', 'faces', 'affordances', 'trials', 'top1_success_rate', 'top3_success_rate'):
+        value = report[key]
+        table.add_row(key, f'{value:.2f}' if isinstance(value, float) else str(value))
+    console.print(table)
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2))
+    return 0

@@ -1,0 +1,208 @@
+"""``tactex recog learn``, ``tactex recognize`` and ``tactex analyze``: recognition from recorded bags.
+
+Only the final ``contact_cloud`` of a bag is read (it is the whole oriented point set), and only that topic
+is decoded, so bags recorded with older versions of the project's own interfaces still load.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+CLOUD_TOPIC_SUFFIX = '/contact_cloud'
+
+
+class BagError(ValueError):
+    """A bag that cannot be used; the message names it."""
+
+
+def last_cloud(bag):
+    """(points N×3, outward normals N×3, stamps N) of the last ``*/contact_cloud`` message of ``bag``."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.errors import ReaderError
+
+    from tactex_bringup.bag_io import build_typestore
+    from tactex_common.conversions import cloud_from_msg
+
+    if not Path(bag).is_dir():
+        raise BagError(f'bag not found: {bag}')
+    try:
+        with Reader(bag) as reader:
+            connections = [c for c in reader.connections if c.topic.endswith(CLOUD_TOPIC_SUFFIX)]
+            last = None
+            for connection, _, raw in reader.messages(connections=connections):
+                last = connection, raw
+    except ReaderError as error:
+        raise BagError(f'bag {bag} is not readable: {error}') from None
+    if last is None:
+        raise BagError(f'bag {bag} has no contact_cloud message')
+    connection, raw = last
+    try:
+        points, normals, stamps, _ = cloud_from_msg(build_typestore().deserialize_cdr(raw, connection.msgtype))
+    except ValueError as error:
+        raise BagError(f'bag {bag}: bad contact_cloud: {error}') from None
+    return points, normals, stamps
+
+
+def bag_label(bag):
+    """The object name in the bag's summary.json (text before any '__' variant suffix), or the bag's name."""
+    summary = Path(bag) / 'summary.json'
+    try:
+        name = json.loads(summary.read_text(encoding='utf-8'))['object']
+    except (OSError, ValueError, KeyError, TypeError):
+        name = Path(bag).name
+    return str(name).split('__')[0]
+
+
+def register(subparsers):
+    """Add the ``recog`` (``learn``), ``recognize`` and ``analyze`` sub-commands to ``subparsers``."""
+    recog = subparsers.add_parser('recog', help='manage the object recognition database')
+    recog_commands = recog.add_subparsers(dest='recog_command', required=True,
+                                          parser_class=type(recog))
+    learn = recog_commands.add_parser('learn', help='add the objects of recorded bags to a model database')
+    learn.add_argument('bags', nargs='+', metavar='BAG')
+    learn.add_argument('--db', required=True, help='database JSON (created when missing)')
+    learn.add_argument('--label', help='label of every bag (default: the object name in its summary.json)')
+    learn.set_defaults(handler=learn_handler)
+
+    recognize = subparsers.add_parser('recognize', help='recognise the object of a bag')
+    recognize.add_argument('bag', metavar='BAG')
+    recognize.add_argument('--db', required=True, help='database JSON from `tactex recog learn`')
+    recognize.add_argument('--json', help='write label, confidence and alternatives here')
+    recognize.set_defaults(handler=recognize_handler)
+
+    analyze = subparsers.add_parser('analyze', help='offline figures of a bag: superquadric, Poisson surface, '
+                                    'coverage curve')
+    analyze.add_argument('bag', metavar='BAG')
+    analyze.add_argument('--report', required=True, help='directory for analysis.png and analysis.json')
+    analyze.set_defaults(handler=analyze_handler)
+
+
+def _fail(console, message):
+    console.print(f'tactex: error: {message}', markup=False, highlight=False)
+    return EXIT_USAGE
+
+
+def _model(bag):
+    from tactex_recog.recognition import tactile_model
+
+    points, normals, _ = last_cloud(bag)
+    try:
+        return tactile_model(points, normals), points, normals
+    except ValueError as error:
+        raise BagError(f'bag {bag}: {error}') from None
+
+
+def learn_handler(args, console):
+    """Add each bag's descriptor to the database ``--db`` (created when missing)."""
+    from tactex_recog.recognition import ModelDatabase
+
+    db_path = Path(args.db)
+    try:
+        database = ModelDatabase.load(db_path) if db_path.exists() else ModelDatabase()
+    except ValueError as error:
+        return _fail(console, str(error))
+    for bag in args.bags:
+        try:
+            model, points, _ = _model(bag)
+        except BagError as error:
+            return _fail(console, str(error))
+        label = args.label or bag_label(bag)
+        database.add(label, model.descriptor, source=str(bag))
+        console.print(f'learned {label} from {bag} ({len(points)} contacts)', markup=False, highlight=False)
+    database.save(db_path)
+    console.print(f'{db_path}: {len(database.entries)} entries, labels {", ".join(database.labels)}',
+                  markup=False, highlight=False)
+    return EXIT_OK
+
+
+def recognize_handler(args, console):
+    """Print (and optionally write as JSON) the label, confidence and ranked alternatives of a bag."""
+    from tactex_recog.recognition import ModelDatabase
+
+    try:
+        database = ModelDatabase.load(args.db)
+        if not database.entries:
+            raise ValueError(f'model database {args.db} is empty')
+    except ValueError as error:
+        return _fail(console, str(error))
+    try:
+        model, points, _ = _model(args.bag)
+    except BagError as error:
+        return _fail(console, str(error))
+    result = database.recognize(model.descriptor)
+    answer = {'bag': str(args.bag), 'contacts': int(len(points)), 'label': result.label,
+              'confidence': result.confidence,
+              'alternatives': [{'label': label, 'confidence': confidence, 'distance': distance}
+                               for label, confidence, distance in result.ranking[1:]]}
+    console.print(f'{result.label} (confidence {result.confidence:.2f}); then '
+                  + ', '.join(f'{a["label"]} {a["confidence"]:.2f}' for a in answer['alternatives'][:4]),
+                  markup=False, highlight=False)
+    if args.json:
+        Path(args.json).write_text(json.dumps(answer, indent=1), encoding='utf-8')
+    return EXIT_OK
+
+
+def analyze_handler(args, console):
+    """Write ``analysis.png`` (superquadric over the contacts; the Poisson surface) and ``analysis.json``."""
+    try:
+        model, points, _ = _model(args.bag)
+    except BagError as error:
+        return _fail(console, str(error))
+    report = Path(args.report)
+    try:
+        report.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        return _fail(console, f'cannot create report directory {report}: {error.strerror}')
+    sq = model.fit.model
+    figures = {'bag': str(args.bag), 'contacts': int(len(points)),
+               'superquadric': {'sizes_m': list(sq.sizes), 'epsilons': list(sq.epsilons),
+                                'center_m': list(sq.center), 'orientation_xyzw': list(sq.rotation),
+                                'mean_radial_error_m': model.fit.error,
+                                'inlier_fraction': model.fit.inlier_fraction},
+               'poisson': {'vertices': int(len(model.mesh.vertices)), 'faces': int(len(model.mesh.faces)),
+                           'area_m2': float(model.mesh.area)}}
+    (report / 'analysis.json').write_text(json.dumps(figures, indent=1), encoding='utf-8')
+    plot_analysis(points, sq.mesh(), model.mesh, report / 'analysis.png', title=Path(args.bag).name)
+    console.print(f'{report / "analysis.png"}: superquadric a={np.round(np.array(sq.sizes) * 1e3, 1)} mm '
+                  f'eps={np.round(sq.epsilons, 2)}, Poisson {len(model.mesh.faces)} faces',
+                  markup=False, highlight=False)
+    summary_path = Path(args.bag) / 'summary.json'
+    if summary_path.is_file() and 'object_mesh' in json.loads(summary_path.read_text()):
+        # a recorded `tactex explore` run: also the scene and the coverage curve
+        from tactex_bringup.report import exploration_report
+        console.print(f'{exploration_report(args.bag, report)}: scene, oriented point set, coverage curve',
+                      markup=False, highlight=False)
+    return EXIT_OK
+
+
+def plot_analysis(points, superquadric_mesh, surface_mesh, path, title=''):
+    """Two 3-D panels like the paper's Fig. 4: superquadric over the contacts; the Poisson surface."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    figure = plt.figure(figsize=(11, 5))
+    lower, upper = points.min(axis=0), points.max(axis=0)
+    center, half = (lower + upper) / 2, 0.6 * float(np.max(upper - lower))
+    panels = ((superquadric_mesh, 'superquadric and contacts', (0.55, 0.7, 0.9), True),
+              (surface_mesh, 'Poisson surface', (0.85, 0.75, 0.55), False))
+    for index, (mesh, name, color, show_points) in enumerate(panels, start=1):
+        axes = figure.add_subplot(1, 2, index, projection='3d')
+        axes.add_collection3d(Poly3DCollection(mesh.vertices[mesh.faces], facecolors=[color],
+                                               alpha=0.45 if show_points else 1.0, shade=True))
+        if show_points:
+            axes.scatter(*points.T, s=4, c='k', depthshade=False)
+        for setter, c in zip((axes.set_xlim, axes.set_ylim, axes.set_zlim), center):
+            setter(c - half, c + half)
+        axes.set_box_aspect((1, 1, 1))
+        axes.set_title(name)
+        axes.set_xlabel('x [m]')
+        axes.set_ylabel('y [m]')
+        axes.set_zlabel('z [m]')
+    figure.suptitle(title)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)

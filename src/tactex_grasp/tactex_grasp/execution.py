@@ -1,0 +1,275 @@
+"""Grasp execution and verification in its own PyBullet world (pure: no ROS).
+
+The explored object becomes a dynamic body (V-HACD convex decomposition, a mass, a friction coefficient)
+resting on a table. The hand realises an affordance as a pinch: thumb tip on grasp point a, index and middle
+tips on grasp point b. The wrist pose aligns the hand's pinch axis with the grasp axis and its palm-first
+approach with the affordance's approach direction; grasp points deeper below the explored top than the pinch
+reaches in front of the palm are raised (and fingertips kept off the table). The hand starts backed off along
+the approach with the pinch opened wider than the object, moves in until the palm side touches the object
+(guarded move), closes force-limited (every finger motor's force is capped at
+``grip_effort_scale`` × its URDF effort, so once the fingers are blocked by the object they press with that
+force), lifts ``lift_height`` within ``lift_time`` and holds ``hold_time``. Success: the object rose by at least
+``success_fraction`` × ``lift_height`` and still touches the hand at the end.
+"""
+
+import contextlib
+from dataclasses import dataclass
+import hashlib
+import os
+from pathlib import Path
+import sys
+import tempfile
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+import trimesh
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence what PyBullet's C code prints on file descriptor 1 (V-HACD progress, connection banners)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    with open(os.devnull, 'wb') as null:
+        os.dup2(null.fileno(), 1)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+with _quiet_stdout():   # pybullet prints its build time on import
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
+
+ARM_JOINTS = ('arm_x', 'arm_y', 'arm_z', 'wrist_yaw', 'wrist_pitch', 'wrist_roll')
+_PINCH_FINGERS = ('thumb', 'index', 'middle')
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """Physics and grasp-execution parameters of one trial."""
+
+    object_mass: float = 0.15              # [kg]
+    friction: float = 1.0                  # lateral friction of object, fingers and table
+    time_step: float = 1.0 / 240.0         # [s]
+    solver_iterations: int = 50
+    clearance: float = 0.012               # pinch opened this much wider than the grasp on each side [m]
+    top_radius: float = 0.04               # explored points this close to the grasp line set the local top [m]
+    reach_margin: float = 0.01             # grasp points end at most the pinch reach - this below the top [m]
+    table_margin: float = 0.005            # fingertip spheres stay this far above the table [m]
+    squeeze: float = 0.03                  # the closing target is this much narrower than the grasp [m]
+    approach_distance: float = 0.06        # start backed off this far along the approach [m]
+    guarded: bool = True                   # stop the approach where the palm side first touches the object
+    settle_time: float = 0.3               # object settles on the table [s]
+    approach_time: float = 0.6             # [s]
+    close_time: float = 0.6                # [s]
+    lift_height: float = 0.10              # [m]
+    lift_time: float = 1.0                 # must be <= 1.5 s [s]
+    hold_time: float = 1.0                 # [s]
+    grip_effort_scale: float = 1.0         # finger motor force cap, times the URDF effort
+    success_fraction: float = 0.8          # lifted at least this fraction of lift_height
+    vhacd_resolution: int = 200000
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """Outcome of one grasp trial."""
+
+    success: bool
+    lifted: float              # rise of the object's centre of mass [m]
+    in_hand: bool              # the object touches the hand at the end
+    reason: str
+
+
+def convex_decomposition(mesh_path, resolution=200000, cache_dir=None):
+    """Path of a V-HACD decomposition of ``mesh_path`` (pybullet.vhacd), cached by the mesh's content."""
+    data = Path(mesh_path).read_bytes()
+    key = hashlib.sha1(data + str(resolution).encode()).hexdigest()[:16]
+    cache = Path(cache_dir or Path(tempfile.gettempdir()) / 'tactex-vhacd')
+    cache.mkdir(parents=True, exist_ok=True)
+    target = cache / f'{Path(mesh_path).stem}-{key}.obj'
+    if not target.exists():
+        partial = target.with_suffix('.partial.obj')
+        with _quiet_stdout():
+            pybullet.vhacd(str(mesh_path), str(partial), str(cache / 'vhacd.log'), resolution=resolution)
+        partial.rename(target)
+    return str(target)
+
+
+
+def wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, width):
+    """(hand_base position, rotation matrix) placing the pinch ``width`` apart between the grasp points.
+
+    The pinch's thumb -> fingers line maps onto a -> b and the hand's palm approach onto ``approach`` (both
+    made perpendicular to that line); the pinch centre goes to the grasp points' midpoint.
+    """
+    thumb, fingers = pinch.tips(width)
+    hand_axis = (fingers - thumb) / np.linalg.norm(fingers - thumb)
+    axis = np.asarray(grasp_point_b, float) - np.asarray(grasp_point_a, float)
+    axis /= np.linalg.norm(axis)
+    frames = []
+    for line, towards in ((hand_axis, pinch.approach), (axis, np.asarray(approach, float))):
+        towards = towards - (towards @ line) * line
+        towards /= np.linalg.norm(towards)
+        frames.append(np.stack([line, towards, np.cross(line, towards)], axis=1))
+    rotation = frames[1] @ frames[0].T
+    centre = 0.5 * (np.asarray(grasp_point_a, float) + np.asarray(grasp_point_b, float))
+    return centre - rotation @ (0.5 * (thumb + fingers)), rotation
+
+
+class GraspTrial:
+    """One PyBullet world with the hand, a table and the object as a dynamic body."""
+
+    def __init__(self, urdf_path, mesh_path, scale, position, orientation, config=TrialConfig()):
+        self.config = config
+        with _quiet_stdout():
+            self._client = client = BulletClient(connection_mode=pybullet.DIRECT)
+        client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
+                                         deterministicOverlappingPairs=1)
+        client.setGravity(0.0, 0.0, -9.81)
+        mesh = trimesh.load(mesh_path, force='mesh')
+        mesh.apply_scale(scale)
+        rotation = Rotation.from_quat(orientation)
+        bottom = float(np.min(rotation.apply(mesh.vertices)[:, 2])) + position[2]
+        table = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.3, 0.3, 0.02])
+        self.table = client.createMultiBody(0.0, table, basePosition=[0.0, 0.0, bottom - 0.02])
+        self.table_top = bottom
+        shape = client.createCollisionShape(pybullet.GEOM_MESH, meshScale=[scale] * 3,
+                                            fileName=convex_decomposition(mesh_path, config.vhacd_resolution))
+        self.object = client.createMultiBody(config.object_mass, shape, basePosition=list(position),
+                                             baseOrientation=list(orientation))
+        with _quiet_stdout():
+            self.hand = client.loadURDF(str(urdf_path), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        self.joints, self._efforts, self._pinch_links = {}, {}, set()
+        for index in range(client.getNumJoints(self.hand)):
+            info = client.getJointInfo(self.hand, index)
+            client.changeDynamics(self.hand, index, lateralFriction=config.friction)
+            if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
+                self.joints[info[1].decode()] = index
+                self._efforts[info[1].decode()] = info[10]
+            # The pinching fingers' outer phalanges may touch during the approach; anything else stops it.
+            link = info[12].decode()
+            if link.startswith(_PINCH_FINGERS) and link.endswith(('_distal', '_tip_sensor', '_middle')):
+                self._pinch_links.add(index)
+        for body in (self.object, self.table):
+            client.changeDynamics(body, -1, lateralFriction=config.friction)
+
+    def close(self):
+        """Disconnect the physics world."""
+        self._client.disconnect()
+
+    def _command(self, targets, effort_scale=None):
+        names = list(targets)
+        forces = [self._efforts[n] * (1.0 if effort_scale is None or n in ARM_JOINTS else effort_scale)
+                  for n in names]
+        self._client.setJointMotorControlArray(self.hand, [self.joints[n] for n in names], pybullet.POSITION_CONTROL,
+                                               targetPositions=[float(targets[n]) for n in names], forces=forces)
+
+    def _run(self, duration, targets_at=None, effort_scale=None):
+        steps = max(1, int(round(duration / self.config.time_step)))
+        for step in range(steps):
+            if targets_at is not None:
+                self._command(targets_at((step + 1) / steps), effort_scale)
+            self._client.stepSimulation()
+
+    def _reachable(self, pinch, grasp_point_a, grasp_point_b, approach, points):
+        """The grasp points moved against ``approach`` to at most the pinch's reach below the top of the explored
+        points around them (the palm would land on the object first), and kept clear of the table."""
+        up = -np.asarray(approach, float) / np.linalg.norm(approach)
+        centre = 0.5 * (np.asarray(grasp_point_a, float) + np.asarray(grasp_point_b, float))
+        shift = 0.0
+        if points is not None and len(points):
+            offsets = np.asarray(points, float) - centre
+            lateral = np.linalg.norm(offsets - np.outer(offsets @ up, up), axis=1)
+            near = offsets[lateral <= self.config.top_radius] @ up
+            if len(near):
+                shift = max(0.0, float(near.max()) - (pinch.reach - self.config.reach_margin))
+        raised_a = np.asarray(grasp_point_a, float) + shift * up
+        raised_b = np.asarray(grasp_point_b, float) + shift * up
+        return self._above_table(pinch, raised_a, raised_b)
+
+    def _above_table(self, pinch, grasp_point_a, grasp_point_b):
+        """The grasp points raised, if need be, so the fingertip spheres stay clear of the table."""
+        lowest = min(grasp_point_a[2], grasp_point_b[2]) - self.table_top - pinch.tip_radius - self.config.table_margin
+        raise_by = np.array([0.0, 0.0, max(0.0, -lowest)])
+        return np.asarray(grasp_point_a, float) + raise_by, np.asarray(grasp_point_b, float) + raise_by
+
+    def _palm_side_touching(self):
+        return any(c[3] not in self._pinch_links for c in self._client.getContactPoints(self.hand, self.object))
+
+    def _arm_positions(self):
+        return np.array([self._client.getJointState(self.hand, self.joints[n])[0] for n in ARM_JOINTS[:3]])
+
+    def object_position(self):
+        """World position of the object's base."""
+        return np.array(self._client.getBasePositionAndOrientation(self.object)[0])
+
+    def execute(self, pinch, grasp_point_a, grasp_point_b, approach, points=None):
+        """Realise the pinch grasp at the two grasp points, lift and hold; return a TrialResult.
+
+        The pinch reaches only a little way in front of the palm, so grasp points deeper below the top of the
+        explored ``points`` (N×3) are moved up along the approach; the approach is a guarded move that stops
+        where the palm side first touches the object.
+        """
+        cfg = self.config
+        grasp_point_a, grasp_point_b = self._reachable(pinch, grasp_point_a, grasp_point_b, approach, points)
+        width = float(np.linalg.norm(np.asarray(grasp_point_b) - np.asarray(grasp_point_a)))
+        if width > pinch.max_width:
+            return TrialResult(False, 0.0, False, f'grasp width {width:.3f} m exceeds the pinch spread')
+        open_width = min(width + 2 * cfg.clearance, pinch.max_width)
+        position, rotation = wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, open_width)
+        yaw, pitch, roll = Rotation.from_matrix(rotation).as_euler('ZYX')
+        start = position - cfg.approach_distance * rotation @ pinch.approach
+        wrist = dict(zip(ARM_JOINTS[3:], (yaw, pitch, roll)))
+        open_posture = pinch.posture(open_width)
+        closed_posture = pinch.posture(max(width - cfg.squeeze, 0.0))
+        pose = {**dict(zip(ARM_JOINTS[:3], start)), **wrist, **open_posture}
+        for name, index in self.joints.items():
+            self._client.resetJointState(self.hand, index, float(pose.get(name, 0.0)))
+        self._command(pose)
+        self._run(cfg.settle_time)
+        rest = self.object_position()
+
+        def arm_at(fraction, origin, target):
+            return {**dict(zip(ARM_JOINTS[:3], origin + fraction * (target - origin))), **wrist}
+
+        steps = max(1, int(round(cfg.approach_time / cfg.time_step)))
+        for step in range(steps):
+            self._command({**arm_at((step + 1) / steps, start, position), **open_posture})
+            self._client.stepSimulation()
+            if cfg.guarded and self._palm_side_touching():
+                break
+        position = self._arm_positions()
+        self._run(cfg.close_time, lambda f: {**arm_at(1.0, start, position), **{
+            n: open_posture[n] + f * (closed_posture[n] - open_posture[n]) for n in closed_posture}},
+            cfg.grip_effort_scale)
+        lifted_position = position + np.array([0.0, 0.0, cfg.lift_height])
+        self._run(cfg.lift_time, lambda f: {**arm_at(f, position, lifted_position), **closed_posture},
+                  cfg.grip_effort_scale)
+        self._run(cfg.hold_time, lambda f: {**arm_at(1.0, position, lifted_position), **closed_posture},
+                  cfg.grip_effort_scale)
+        lifted = float(self.object_position()[2] - rest[2])
+        in_hand = bool(self._client.getContactPoints(self.hand, self.object))
+        success = lifted >= cfg.success_fraction * cfg.lift_height and in_hand
+        reason = 'lifted and held' if success else ('dropped' if not in_hand else f'lifted only {lifted:.3f} m')
+        return TrialResult(success, lifted, in_hand, reason)
+
+
+def run_trial(urdf_path, pinch, scene, affordance_points, config=TrialConfig(), offset=(0.0, 0.0, 0.0),
+              points=None):
+    """One trial: the object (scene = mesh_path, scale, position, orientation) moved by ``offset`` (x, y [m],
+    yaw [rad]) from its explored pose, the grasp planned on the unperturbed points; returns a TrialResult.
+
+    ``affordance_points`` = (grasp_point_a, grasp_point_b, approach); ``points`` the explored point set.
+    """
+    mesh_path, scale, position, orientation = scene
+    yaw = Rotation.from_euler('z', offset[2])
+    moved = np.asarray(position, float) + np.array([offset[0], offset[1], 0.0])
+    trial = GraspTrial(urdf_path, mesh_path, scale, moved, (yaw * Rotation.from_quat(orientation)).as_quat(),
+                       config)
+    try:
+        return trial.execute(pinch, *affordance_points, points=points)
+    finally:
+        trial.close()

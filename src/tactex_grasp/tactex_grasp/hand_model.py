@@ -1,0 +1,134 @@
+"""What the planner and the grasp execution need to know about the hand, derived from its URDF (pure).
+
+A parallel (precision) grasp puts the thumb tip on one face and the index and middle tips side by side on the
+other. ``PinchModel`` solves, with the hand's own kinematics, the finger postures of such a pinch for a range of
+widths; the widest width it reaches is the hand's spread, which bounds the face-distance filter.
+"""
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from tactex_grasp.affordances import GraspParameters
+from tactex_vmc.kinematics import HandKinematics
+
+THUMB_TIP, INDEX_TIP, MIDDLE_TIP = 'thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor'
+PINCH_JOINTS = ('thumb_cmc_abduction', 'thumb_cmc_flexion', 'thumb_mcp', 'thumb_ip',
+                'index_abduction', 'index_mcp', 'index_pip', 'index_dip',
+                'middle_abduction', 'middle_mcp', 'middle_pip', 'middle_dip')
+# Ring and little finger take no part in a pinch; stretched (slightly back) they stay out of the space in front
+# of the palm where the object goes.
+STRETCHED = {'ring_mcp': -0.2, 'ring_pip': 0.0, 'ring_dip': 0.0,
+             'little_mcp': -0.2, 'little_pip': 0.0, 'little_dip': 0.0}
+# Straight-ish thumb and fingers, bent at the base joints (order of PINCH_JOINTS), and how hard the solver
+# holds to it: the distal joints most.
+_STRAIGHT = np.array([0.4, 0.3, 0.1, 0.1, 0.0, 1.3, 0.1, 0.1, 0.0, 1.3, 0.1, 0.1])
+_STRAIGHTNESS = np.array([0.01, 0.01, 0.05, 0.05, 0.01, 0.01, 0.05, 0.05, 0.01, 0.01, 0.05, 0.05])
+_WIDTH_STEP = 0.01
+_MAX_WIDTH = 0.15
+_WIDTH_TOLERANCE = 0.002
+
+
+def sphere_radii(urdf_path):
+    """{link name: radius} of every link whose collision shape is a sphere (the fingertip sensors)."""
+    root = ET.parse(str(urdf_path)).getroot()
+    radii = {}
+    for link in root.findall('link'):
+        sphere = link.find('collision/geometry/sphere')
+        if sphere is not None:
+            radii[link.get('name')] = float(sphere.get('radius'))
+    return radii
+
+
+class PinchModel:
+    """Pinch postures of the hand: thumb tip opposite the index/middle tips, ``width`` apart (surface to surface).
+
+    Vectors are in the hand_base frame (the wrist chain at zero). The hand comes in palm first along ``approach``
+    (the palm normal, +x). The postures keep thumb and fingers nearly straight and the pinch centre ``depth`` in
+    front of the hand axis, so the tips reach well beyond the palm and the thumb's base (a flexed pinch would
+    meet right at the palm, where its knuckles land on the object first); ``reach`` is how far below an object's
+    top the pinch centre then gets before the palm's front (``palm_front`` from the axis) touches it.
+    """
+
+    approach = np.array([1.0, 0.0, 0.0])
+
+    def __init__(self, urdf_path, depth=0.05, palm_front=0.015):
+        self.kinematics = HandKinematics(str(urdf_path), (THUMB_TIP, INDEX_TIP, MIDDLE_TIP))
+        radii = sphere_radii(urdf_path)
+        self.tip_radius = min(radii[INDEX_TIP], radii[MIDDLE_TIP])
+        self._reach = radii[THUMB_TIP] + self.tip_radius      # tip-centre distance minus surface distance
+        self._index = self.kinematics.index_of(PINCH_JOINTS)
+        lower, upper = self.kinematics.lower[self._index], self.kinematics.upper[self._index]
+        self._bounds = (lower, upper)
+        self._straight = np.clip(_STRAIGHT, lower, upper)
+        widths, postures, start = [], [], self._straight
+        # The widest pinch first (from the straight posture), then ever narrower ones from their neighbours;
+        # the family is the run of widths that the solver meets within tolerance.
+        for width in np.arange(_MAX_WIDTH, -1e-9, -_WIDTH_STEP):
+            posture = self._solve(width, depth, start)
+            thumb, fingers = self._tips(posture)
+            if abs(np.linalg.norm(fingers - thumb) - self._reach - width) > _WIDTH_TOLERANCE:
+                if widths:
+                    break
+                continue
+            widths.insert(0, float(width))
+            postures.insert(0, posture)
+            start = posture
+        if len(widths) < 2:
+            raise ValueError(f'the hand cannot pinch {depth} m in front of its axis')
+        self.widths = np.array(widths)
+        self._postures = np.array(postures)
+        self.max_width = float(self.widths[-1])
+        # Narrow pinches may sit nearer the palm than ``depth``; the shallowest one bounds the reach.
+        self.reach = float(min(0.5 * np.add(*self._tips(p)) @ self.approach for p in postures)) - palm_front
+
+    def _tips(self, x):
+        q = np.zeros(self.kinematics.nq)
+        q[self._index] = x
+        thumb, index, middle = self.kinematics.positions(q)
+        return thumb, 0.5 * (index + middle)
+
+    def _solve(self, width, depth, start):
+        def residuals(x):
+            q = np.zeros(self.kinematics.nq)
+            q[self._index] = x
+            thumb, index, middle = self.kinematics.positions(q)
+            fingers = 0.5 * (index + middle)
+            gap = fingers - thumb
+            centre = 0.5 * (thumb + fingers)
+            return np.concatenate([
+                [np.linalg.norm(gap) - self._reach - width,
+                 3.0 * (gap @ self.approach),                      # pinch axis across the approach
+                 3.0 * (centre @ self.approach - depth),
+                 np.linalg.norm(index - middle) - 2.2 * self.tip_radius],   # index and middle side by side
+                _STRAIGHTNESS * (x - self._straight)])
+        return least_squares(residuals, start, bounds=self._bounds).x
+
+    def posture(self, width):
+        """{joint: angle} of the pinch ``width`` apart (clipped to [0, max_width]), ring/little stretched."""
+        width = float(np.clip(width, 0.0, self.max_width))
+        angles = [np.interp(width, self.widths, self._postures[:, j]) for j in range(len(PINCH_JOINTS))]
+        return {**dict(zip(PINCH_JOINTS, angles)), **STRETCHED}
+
+    def tips(self, width):
+        """(thumb tip centre, mean of index/middle tip centres) of the pinch ``width`` apart."""
+        posture = self.posture(width)
+        return self._tips(np.array([posture[name] for name in PINCH_JOINTS]))
+
+
+def default_parameters(urdf_path, pinch=None):
+    """GraspParameters whose hand-dependent thresholds come from the hand: fingertip size and pinch spread."""
+    pinch = pinch or PinchModel(urdf_path)
+    radius = pinch.tip_radius
+    kinematics = HandKinematics(str(urdf_path), (MIDDLE_TIP,))
+    hand_length = float(np.linalg.norm(kinematics.positions(np.zeros(kinematics.nq))[0]))
+    return GraspParameters(
+        min_face_area=radius ** 2,                   # a fingertip's contact patch fits on the face
+        min_overlap_area=0.5 * radius ** 2,          # ... and mostly on the overlap
+        max_face_area=hand_length ** 2,              # a face the hand can still span
+        # The pinch must open a fingertip radius wider than the faces each side and squeeze a radius narrower.
+        min_width=float(pinch.widths[0]) + radius,
+        max_width=pinch.max_width - 2 * radius,
+        min_axis_tilt=math.radians(35.0))

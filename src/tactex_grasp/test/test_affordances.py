@@ -1,0 +1,103 @@
+"""The filter pipeline, the grasp points and the ranking."""
+
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import box as shapely_box
+
+from tactex_grasp.affordances import (GraspParameters, check_parameters, evaluate_pair, face_distance, face_size,
+                                      mutual_visibility, parallelism, plan_grasps, with_overrides)
+from tactex_grasp.faces import Face, plane_basis
+
+
+def square_face(centre, normal, half=0.02, offset=(0.0, 0.0)):
+    """A square face of side 2*half in the plane through ``centre`` with ``normal``, shifted in-plane."""
+    normal = np.asarray(normal, float) / np.linalg.norm(normal)
+    basis = plane_basis(normal)
+    polygon = shapely_box(offset[0] - half, offset[1] - half, offset[0] + half, offset[1] + half)
+    return Face(centre=np.asarray(centre, float), normal=normal, basis=basis, members=np.arange(4),
+                polygon=polygon, area=polygon.area)
+
+
+PARAMS = GraspParameters(min_axis_tilt=0.0)
+
+
+def test_parallelism_measures_the_angle_between_opposing_normals():
+    a = square_face([0, -0.03, 0], [0, -1, 0])
+    assert parallelism(a, square_face([0, 0.03, 0], [0, 1, 0]), PARAMS) == pytest.approx(1.0)
+    tilted = square_face([0, 0.03, 0], [0, math.cos(0.2), math.sin(0.2)])
+    assert parallelism(a, tilted, PARAMS) == pytest.approx(1 - 0.2 / PARAMS.max_parallel_angle)
+    assert parallelism(a, square_face([0.03, 0, 0], [1, 0, 0]), PARAMS) == 0.0
+    assert parallelism(a, square_face([0, 0.03, 0], [0, -1, 0]), PARAMS) == 0.0
+
+
+def test_face_size_rejects_faces_outside_the_thresholds():
+    params = GraspParameters(min_face_area=1e-4, max_face_area=1e-2)
+    small = square_face([0, 0, 0], [0, 1, 0], half=0.004)          # 0.64e-4 m^2
+    good = square_face([0, 0.05, 0], [0, -1, 0], half=0.02)        # 16e-4 m^2
+    huge = square_face([0, 0.05, 0], [0, -1, 0], half=0.06)        # 144e-4 m^2
+    assert face_size(small, good, params) == 0.0
+    assert face_size(good, huge, params) == 0.0
+    assert 0.0 < face_size(good, good, params) < 1.0
+
+
+def test_mutual_visibility_is_the_overlap_in_the_grasping_plane():
+    a = square_face([0, -0.03, 0.25], [0, -1, 0])
+    # Face b shifted 1 cm along the plane's first axis: half of each face overlaps the other.
+    b_basis = plane_basis(np.array([0.0, 1.0, 0.0]))
+    b = square_face([0, 0.03, 0.25] + 0.01 * b_basis[0], [0, 1, 0])
+    value, overlap = mutual_visibility(a, b, PARAMS)
+    assert overlap.area == pytest.approx(0.03 * 0.04, rel=1e-6)
+    assert value == pytest.approx(0.75, rel=1e-6)
+    far = square_face([0.2, 0.03, 0.25], [0, 1, 0])
+    assert mutual_visibility(a, far, PARAMS)[0] == 0.0
+
+
+def test_face_distance_keeps_widths_within_the_spread():
+    params = GraspParameters(min_width=0.01, max_width=0.1)
+    assert face_distance(0.005, params) == 0.0
+    assert face_distance(0.12, params) == 0.0
+    assert face_distance(0.04, params) > face_distance(0.08, params) > 0.0
+
+
+def test_grasp_points_are_the_overlap_centre_on_each_face():
+    a = square_face([0.0, -0.03, 0.25], [0, -1, 0], half=0.02)
+    b = square_face([0.01, 0.03, 0.26], [0, 1, 0], half=0.02)
+    affordance = evaluate_pair(a, b, 0, 1, PARAMS)
+    assert affordance is not None
+    # The overlap of the two squares seen along y is x in [-0.01, 0.02], z in [0.24, 0.27].
+    assert affordance.grasp_point_a == pytest.approx([0.005, -0.03, 0.255], abs=1e-9)
+    assert affordance.grasp_point_b == pytest.approx([0.005, 0.03, 0.255], abs=1e-9)
+    assert affordance.width == pytest.approx(0.06)
+    assert affordance.score == pytest.approx(sum(affordance.filters.values()))
+    assert abs(affordance.approach @ (affordance.grasp_point_b - affordance.grasp_point_a)) < 1e-9
+
+
+def test_box_affordances_are_the_opposing_side_pairs_ranked_by_score(sample_box):
+    points, normals = sample_box((0.09, 0.06, 0.05), 3000, seed=2)
+    result = plan_grasps(points, normals, GraspParameters(max_width=0.1))
+    assert result.affordances, 'a box has graspable opposing faces'
+    scores = [a.score for a in result.affordances]
+    assert scores == sorted(scores, reverse=True)
+    widths = sorted(round(a.width, 2) for a in result.affordances)
+    # Across y (6 cm) and x (9 cm); the vertical pair is rejected by the approach filter (from above).
+    assert widths == [0.06, 0.09]
+    best = result.affordances[0]
+    assert best.width == pytest.approx(0.06, abs=0.003)
+    vertical = plan_grasps(points, normals, GraspParameters(max_width=0.1, min_axis_tilt=0.0))
+    assert sorted(round(a.width, 2) for a in vertical.affordances) == [0.05, 0.06, 0.09]
+
+
+def test_overrides_and_parameter_checks():
+    params = with_overrides(GraspParameters(), ['max_width', 'min_face_points'], [0.2, 5.0])
+    assert params.max_width == 0.2 and params.min_face_points == 5 and isinstance(params.min_face_points, int)
+    with pytest.raises(ValueError, match='unknown'):
+        with_overrides(GraspParameters(), ['no_such'], [1.0])
+    with pytest.raises(ValueError, match='values'):
+        with_overrides(GraspParameters(), ['max_width'], [])
+    assert check_parameters(GraspParameters()) == ''
+    assert 'max_width' in check_parameters(GraspParameters(min_width=0.2, max_width=0.1))
+    assert 'neighbour_radius' in check_parameters(GraspParameters(neighbour_radius=-1.0))
+    assert 'min_face_points' in check_parameters(with_overrides(GraspParameters(), ['min_face_points'], [2.5]))
+    assert 'max_parallel_angle' in check_parameters(GraspParameters(max_parallel_angle=float('nan')))

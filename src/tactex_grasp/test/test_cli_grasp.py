@@ -1,0 +1,38 @@
+"""The grasp sub-commands: argument wiring, input errors and the trial perturbations."""
+
+import argparse
+import math
+
+from rich.console import Console
+
+from tactex_bringup import cli_grasp
+
+
+def _parse(argv):
+    parser = argparse.ArgumentParser()
+    cli_grasp.register(parser.add_subparsers(dest='command', required=True))
+    return parser.parse_args(argv)
+
+
+def test_register_adds_both_commands_with_handlers():
+    args = _parse(['grasps', 'some/bag', '--top', '3', '--json', 'x.json'])
+    assert args.handler is cli_grasp.grasps_command and args.top == 3 and not args.live
+    args = _parse(['grasp-test', 'some/bag', '--trials', '4'])
+    assert args.handler is cli_grasp.grasp_test_command and args.trials == 4
+
+
+def test_missing_bag_is_one_line_and_exit_2(tmp_path, capsys):
+    console = Console(file=None, width=200)
+    assert cli_grasp.grasps_command(_parse(['grasps', str(tmp_path / 'nope')]), console) == 2
+    assert cli_grasp.grasp_test_command(_parse(['grasp-test', str(tmp_path)]), console) == 2
+    lines = [line for line in capsys.readouterr().out.splitlines() if line]
+    assert len(lines) == 2 and str(tmp_path) in lines[0] and str(tmp_path) in lines[1]
+
+
+def test_perturbations_start_at_the_explored_pose_and_stay_small():
+    offsets = cli_grasp.perturbations(6, seed=3)
+    assert offsets[0] == (0.0, 0.0, 0.0) and len(offsets) == 6
+    assert offsets == cli_grasp.perturbations(6, seed=3)
+    assert len(set(offsets)) == 6
+    for dx, dy, yaw in offsets:
+        assert abs(dx) <= 0.005 and abs(dy) <= 0.005 and abs(yaw) <= math.radians(5.0)

@@ -1,0 +1,31 @@
+"""Grasp execution geometry and trial outcomes."""
+
+import numpy as np
+import pytest
+
+from tactex_grasp.execution import TrialConfig, run_trial, wrist_pose
+from tactex_sim.hand_description import default_urdf_path
+from tactex_sim.objects import resolve_object
+
+
+def test_wrist_pose_puts_the_pinch_on_the_grasp_line(pinch):
+    a, b = np.array([0.01, 0.03, 0.26]), np.array([0.01, -0.03, 0.25])
+    approach = np.array([0.0, 0.0, -1.0])
+    width = 0.08
+    position, rotation = wrist_pose(pinch, a, b, approach, width)
+    assert np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9) and np.linalg.det(rotation) == pytest.approx(1)
+    thumb, fingers = (position + rotation @ p for p in pinch.tips(width))
+    axis = (b - a) / np.linalg.norm(b - a)
+    assert np.allclose(0.5 * (thumb + fingers), 0.5 * (a + b), atol=1e-9)
+    assert (fingers - thumb) / np.linalg.norm(fingers - thumb) == pytest.approx(axis, abs=1e-9)
+    palm = rotation @ pinch.approach
+    assert palm @ approach > 0.99 * np.linalg.norm(approach - (approach @ axis) * axis)
+
+
+def test_a_grasp_wider_than_the_hand_fails_without_simulating_a_lift(pinch):
+    scene = resolve_object('box')
+    a, b = np.array([0.0, 0.1, 0.25]), np.array([0.0, -0.1, 0.25])
+    result = run_trial(default_urdf_path(), pinch, (scene.mesh_path, scene.scale, scene.position,
+                                                    scene.orientation), (a, b, np.array([0.0, 0.0, -1.0])),
+                       TrialConfig())
+    assert not result.success and 'spread' in result.reason

@@ -1,0 +1,155 @@
+"""The grasp node as a process: valid requests are answered, fuzzed malformed ones never crash it."""
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+rclpy = pytest.importorskip('rclpy')
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import PointCloud2, PointField  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
+
+from tactex_common.conversions import cloud_to_msg  # noqa: E402
+from tactex_interfaces.srv import GetGraspAffordances  # noqa: E402
+
+DOMAIN_ID = 79
+
+
+def _log_text(log):
+    log.seek(0)
+    return log.read().decode(errors='replace')
+
+
+def _box_cloud(count=2000, seed=0):
+    import trimesh
+    mesh = trimesh.creation.box((0.09, 0.06, 0.05))
+    points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
+    return cloud_to_msg(points, mesh.face_normals[faces], np.zeros(count), np.zeros(count, dtype=int),
+                        Header(frame_id='world'))
+
+
+@pytest.fixture(scope='module')
+def node_client():
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
+    log = tempfile.TemporaryFile()  # a file, not a pipe: a full pipe would block the node's logging
+    process = subprocess.Popen([sys.executable, '-m', 'tactex_grasp.grasp_node', '--ros-args', '-r', '__ns:=/t'],
+                               env=env, stdout=log, stderr=subprocess.STDOUT)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=DOMAIN_ID)
+    node = Node('grasp_test_client', context=context)
+    client = node.create_client(GetGraspAffordances, '/t/get_grasp_affordances')
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not client.wait_for_service(timeout_sec=0.5):
+            assert process.poll() is None, _log_text(log)
+            assert time.monotonic() < deadline, 'grasp service did not appear'
+        yield process, executor, client
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        process.terminate()
+        process.wait(timeout=10)
+
+
+def _call(executor, client, request, timeout=30.0):
+    future = client.call_async(request)
+    executor.spin_until_future_complete(future, timeout_sec=timeout)
+    assert future.done(), 'no response'
+    return future.result()
+
+
+def test_valid_request_gets_ranked_affordances(node_client):
+    process, executor, client = node_client
+    response = _call(executor, client, GetGraspAffordances.Request(cloud=_box_cloud(), max_results=2))
+    assert response.success, response.message
+    assert 1 <= len(response.affordances) <= 2
+    scores = [a.score for a in response.affordances]
+    assert scores == sorted(scores, reverse=True)
+    best = response.affordances[0]
+    assert best.score == pytest.approx(best.parallelism + best.face_size + best.mutual_visibility
+                                       + best.face_distance + best.approach_filter)
+    assert all(value > 0 for value in (best.parallelism, best.face_size, best.mutual_visibility,
+                                       best.face_distance, best.approach_filter))
+    assert best.width == pytest.approx(0.06, abs=0.004)
+    assert len(best.boundary_a) >= 3 and response.point_count == 2000
+
+
+def test_named_failures(node_client):
+    process, executor, client = node_client
+    empty = _call(executor, client, GetGraspAffordances.Request())
+    assert not empty.success and 'contact_cloud' in empty.message
+    negative = _call(executor, client, GetGraspAffordances.Request(cloud=_box_cloud(200), max_results=-5))
+    assert not negative.success and 'max_results' in negative.message
+    override = _call(executor, client, GetGraspAffordances.Request(cloud=_box_cloud(200), override_names=['max_width'],
+                                                               override_values=[-1.0]))
+    assert not override.success and 'max_width' in override.message
+    assert process.poll() is None
+
+
+def test_empty_request_uses_the_latest_contact_cloud(node_client):
+    process, executor, client = node_client
+    from tactex_common.qos import LOCKSTEP
+    node = executor.get_nodes()[0]
+    publisher = node.create_publisher(PointCloud2, '/t/contact_cloud', LOCKSTEP)
+    publisher.publish(_box_cloud(1500, seed=4))
+    deadline = time.monotonic() + 20.0
+    while True:
+        response = _call(executor, client, GetGraspAffordances.Request())
+        if response.success or time.monotonic() > deadline:
+            break
+        executor.spin_once(timeout_sec=0.2)
+    assert response.success, response.message
+    assert response.point_count == 1500 and response.affordances
+    node.destroy_publisher(publisher)
+
+
+def _fuzzed_cloud(data):
+    kind = data.draw(st.sampled_from(['nan', 'few', 'garbage', 'short', 'fields', 'huge_width', 'zero_normals']))
+    if kind in ('nan', 'few', 'zero_normals'):
+        count = data.draw(st.integers(1, 60))
+        values = data.draw(st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=6 * count,
+                                    max_size=6 * count))
+        array = np.array(values, dtype=float).reshape(count, 6)
+        if kind == 'nan':
+            array[data.draw(st.integers(0, count - 1)), 0] = np.nan
+        if kind == 'zero_normals':
+            array[:, 3:] = 0.0
+        return cloud_to_msg(array[:, :3], array[:, 3:], np.zeros(count), np.zeros(count, dtype=int), Header())
+    cloud = PointCloud2(header=Header(), height=1, is_bigendian=False, is_dense=True)
+    cloud.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                    for i, n in enumerate(['x', 'y', 'z', 'normal_x', 'normal_y', 'normal_z'])]
+    cloud.point_step = data.draw(st.sampled_from([0, 4, 24, 32]))
+    cloud.width = data.draw(st.integers(0, 2 ** 31 - 1)) if kind == 'huge_width' else data.draw(st.integers(1, 50))
+    cloud.data = data.draw(st.binary(max_size=600))
+    if kind == 'fields':
+        cloud.fields = cloud.fields[:data.draw(st.integers(0, 5))]
+    if kind == 'short':
+        cloud.data = cloud.data[:10]
+    return cloud
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                                                 HealthCheck.too_slow])
+@given(data=st.data())
+def test_fuzzed_requests_never_crash_the_node(node_client, data):
+    process, executor, client = node_client
+    request = GetGraspAffordances.Request(
+        cloud=_fuzzed_cloud(data), max_results=data.draw(st.integers(-2 ** 31, 2 ** 31 - 1)))
+    names = data.draw(st.lists(st.sampled_from(['max_width', 'min_width', 'neighbour_count', 'bogus', '']),
+                               max_size=3))
+    request.override_names = names
+    request.override_values = data.draw(st.lists(st.floats(allow_nan=True, allow_infinity=True),
+                                                 min_size=len(names), max_size=len(names) + 1))
+    response = _call(executor, client, request)
+    assert isinstance(response.success, bool) and response.message
+    assert process.poll() is None, 'the grasp node died'

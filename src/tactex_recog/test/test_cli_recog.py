@@ -1,0 +1,97 @@
+"""`tactex recog learn`, `tactex recognize` and `tactex analyze` on small synthetic bags."""
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+import trimesh
+from rich.console import Console
+
+from tactex_bringup.bag_io import BagWriter, build_typestore
+from tactex_bringup.cli_recog import last_cloud, register
+from tactex_common.conversions import CLOUD_DTYPE
+
+CLOUD = 'sensor_msgs/msg/PointCloud2'
+SHAPES = {'sphere': lambda: trimesh.creation.icosphere(subdivisions=4, radius=0.04),
+          'cylinder': lambda: trimesh.creation.cylinder(radius=0.035, height=0.10, sections=64)}
+
+
+def _write_bag(path, label, seed, count=300):
+    """A bag whose contact_cloud grows to ``count`` samples of ``label`` (outward normals)."""
+    typestore = build_typestore()
+    types = typestore.types
+    mesh = SHAPES[label]()
+    points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
+    data = np.zeros(count, dtype=CLOUD_DTYPE)
+    data['x'], data['y'], data['z'] = points.T
+    data['normal_x'], data['normal_y'], data['normal_z'] = mesh.face_normals[faces].T
+    fields = [types['sensor_msgs/msg/PointField'](name=name, offset=CLOUD_DTYPE.fields[name][1],
+                                                  datatype={'<f4': 7, '<f8': 8, '<u4': 6}[CLOUD_DTYPE.fields[name][0].str],
+                                                  count=1) for name in CLOUD_DTYPE.names]
+    with BagWriter(path, typestore) as writer:
+        writer.add_topic('/tactex/contact_cloud', CLOUD)
+        for step, size in enumerate((count // 2, count)):
+            header = types['std_msgs/msg/Header'](stamp=types['builtin_interfaces/msg/Time'](sec=step, nanosec=0),
+                                                  frame_id='world')
+            message = types[CLOUD](header=header, height=1, width=size, fields=fields, is_bigendian=False,
+                                   point_step=CLOUD_DTYPE.itemsize, row_step=CLOUD_DTYPE.itemsize * size,
+                                   data=np.frombuffer(data[:size].tobytes(), dtype=np.uint8), is_dense=True)
+            writer.write('/tactex/contact_cloud', step * 10**9, typestore.serialize_cdr(message, CLOUD))
+    (path / 'summary.json').write_text(json.dumps({'object': label}))
+    return path, points
+
+
+@pytest.fixture(scope='module')
+def bags(tmp_path_factory):
+    root = tmp_path_factory.mktemp('bags')
+    return {(label, seed): _write_bag(root / f'{label}-{seed}', label, seed)[0]
+            for label in SHAPES for seed in (1, 2, 3)}
+
+
+def _run(argv):
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers(dest='command', required=True))
+    args = parser.parse_args(argv)
+    console = Console(record=True, width=200)
+    return args.handler(args, console), console.export_text()
+
+
+def test_last_cloud_is_the_final_point_set_with_outward_normals(bags):
+    points, normals, _ = last_cloud(bags[('sphere', 1)])
+    assert len(points) == 300
+    assert np.all(np.sum(points * normals, axis=1) > 0)
+
+
+def test_learn_then_recognize(bags, tmp_path):
+    db = tmp_path / 'db.json'
+    code, text = _run(['recog', 'learn', *(str(bags[(l, s)]) for l in SHAPES for s in (1, 2)), '--db', str(db)])
+    assert code == 0, text
+    assert '4 entries' in text
+    answer = tmp_path / 'answer.json'
+    for label in SHAPES:
+        code, text = _run(['recognize', str(bags[(label, 3)]), '--db', str(db), '--json', str(answer)])
+        assert code == 0, text
+        result = json.loads(answer.read_text())
+        assert result['label'] == label and 0.5 < result['confidence'] <= 1.0
+        assert [a['label'] for a in result['alternatives']] == [l for l in SHAPES if l != label]
+
+
+def test_analyze_writes_a_report(bags, tmp_path):
+    code, text = _run(['analyze', str(bags[('sphere', 1)]), '--report', str(tmp_path / 'report')])
+    assert code == 0, text
+    figures = json.loads((tmp_path / 'report' / 'analysis.json').read_text())
+    np.testing.assert_allclose(figures['superquadric']['sizes_m'], 0.04, atol=0.002)
+    assert (tmp_path / 'report' / 'analysis.png').stat().st_size > 10000
+
+
+def test_input_errors_name_the_input_and_exit_2(bags, tmp_path):
+    code, text = _run(['recognize', str(tmp_path / 'nope'), '--db', str(tmp_path / 'db.json')])
+    assert code == 2 and 'db.json' in text
+    (tmp_path / 'bad.json').write_text('[1, 2]')
+    code, text = _run(['recognize', str(bags[('sphere', 1)]), '--db', str(tmp_path / 'bad.json')])
+    assert code == 2 and 'bad.json' in text and len(text.strip().splitlines()) == 1
+    code, text = _run(['recog', 'learn', str(tmp_path / 'missing-bag'), '--db', str(tmp_path / 'new.json')])
+    assert code == 2 and 'missing-bag' in text
+    code, text = _run(['analyze', str(tmp_path / 'missing-bag'), '--report', str(tmp_path / 'r')])
+    assert code == 2 and 'missing-bag' in text

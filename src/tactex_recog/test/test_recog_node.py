@@ -1,0 +1,145 @@
+"""The recognition node as a process: each service answers a valid request and names a bad one."""
+
+import os
+import subprocess
+import tempfile
+import sys
+import time
+
+import numpy as np
+import pytest
+import trimesh
+
+rclpy = pytest.importorskip('rclpy')
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import PointCloud2  # noqa: E402
+from std_msgs.msg import Header  # noqa: E402
+
+from tactex_common.conversions import cloud_to_msg  # noqa: E402
+from tactex_common.qos import LOCKSTEP  # noqa: E402
+from tactex_interfaces.srv import FitSuperquadric, Recognize, ReconstructSurface  # noqa: E402
+from tactex_recog.recognition import ModelDatabase, tactile_model  # noqa: E402
+
+DOMAIN_ID = 78
+SHAPES = {'sphere': lambda: trimesh.creation.icosphere(subdivisions=4, radius=0.04),
+          'box': lambda: trimesh.creation.box(extents=(0.10, 0.07, 0.05))}
+
+
+def _samples(label, count, seed):
+    mesh = SHAPES[label]()
+    mesh.apply_translation((0.0, 0.0, 0.25))
+    points, faces = trimesh.sample.sample_surface(mesh, count, seed=seed)
+    return points, mesh.face_normals[faces]
+
+
+def _cloud(label, count=300, seed=0):
+    points, normals = _samples(label, count, seed)
+    # contact_cloud convention: outward object normals.
+    return cloud_to_msg(points, normals, np.zeros(count), np.zeros(count, dtype=int), Header(frame_id='world'))
+
+
+def _log_text(log):
+    log.seek(0)
+    return log.read().decode(errors='replace')
+
+
+@pytest.fixture(scope='module')
+def graph(tmp_path_factory):
+    database = ModelDatabase()
+    for label in SHAPES:
+        for seed in (1, 2):
+            database.add(label, tactile_model(*_samples(label, 300, seed)).descriptor)
+    db_path = tmp_path_factory.mktemp('recog') / 'db.json'
+    database.save(db_path)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
+    log = tempfile.TemporaryFile()  # a file, not a pipe: a full pipe would block the node's logging
+    process = subprocess.Popen([sys.executable, '-m', 'tactex_recog.recog_node', '--ros-args', '-r', '__ns:=/t',
+                                '-p', f'database_path:={db_path}'],
+                               env=env, stdout=log, stderr=subprocess.STDOUT)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=DOMAIN_ID)
+    node = Node('recog_test_client', context=context)
+    clients = {name: node.create_client(kind, f'/t/{name}') for name, kind in
+               (('fit_superquadric', FitSuperquadric), ('reconstruct_surface', ReconstructSurface),
+                ('recognize', Recognize))}
+    publisher = node.create_publisher(PointCloud2, '/t/contact_cloud', LOCKSTEP)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + 60.0
+        for client in clients.values():
+            while not client.wait_for_service(timeout_sec=0.5):
+                assert process.poll() is None, _log_text(log)
+                assert time.monotonic() < deadline, 'recognition services did not appear'
+        yield executor, clients, publisher, process
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        process.terminate()
+        process.wait(timeout=10)
+
+
+def _call(executor, client, request, timeout=60.0):
+    future = client.call_async(request)
+    executor.spin_until_future_complete(future, timeout_sec=timeout)
+    assert future.done(), 'no response'
+    return future.result()
+
+
+def test_empty_request_before_any_contact_cloud_fails_clearly(graph):
+    executor, clients, _, _ = graph
+    response = _call(executor, clients['recognize'], Recognize.Request())
+    assert not response.success and 'no contact_cloud' in response.message
+
+
+def test_fit_superquadric(graph):
+    executor, clients, _, process = graph
+    response = _call(executor, clients['fit_superquadric'],
+                     FitSuperquadric.Request(cloud=_cloud('sphere'), use_normals=True))
+    assert response.success, response.message
+    for size in (response.sizes.x, response.sizes.y, response.sizes.z):
+        assert size == pytest.approx(0.04, abs=0.002)
+    assert response.pose.position.z == pytest.approx(0.25, abs=0.002)
+    assert response.point_count == 300 and response.fit_error < 0.001
+    few = _call(executor, clients['fit_superquadric'], FitSuperquadric.Request(cloud=_cloud('sphere', count=12)))
+    assert not few.success and 'at least' in few.message
+    assert process.poll() is None
+
+
+def test_reconstruct_surface(graph):
+    executor, clients, _, _ = graph
+    response = _call(executor, clients['reconstruct_surface'], ReconstructSurface.Request(cloud=_cloud('box')))
+    assert response.success, response.message
+    vertices = np.array([[v.x, v.y, v.z] for v in response.mesh.vertices])
+    assert len(response.mesh.triangles) > 100
+    np.testing.assert_allclose(vertices.min(axis=0), (-0.05, -0.035, 0.225), atol=0.006)
+    assert response.header.frame_id == 'world'
+    bad = _call(executor, clients['reconstruct_surface'], ReconstructSurface.Request(cloud=_cloud('box'), depth=20))
+    assert not bad.success and 'depth' in bad.message
+    nan = _call(executor, clients['reconstruct_surface'],
+                ReconstructSurface.Request(cloud=_cloud('box'), density_quantile=float('nan')))
+    assert not nan.success and 'finite' in nan.message
+
+
+def test_recognize_from_request_and_from_latest_contact_cloud(graph):
+    executor, clients, publisher, _ = graph
+    response = _call(executor, clients['recognize'], Recognize.Request(cloud=_cloud('box', seed=5)))
+    assert response.success, response.message
+    assert response.label == 'box' and 0.5 < response.confidence <= 1.0
+    assert response.alternative_labels == ['sphere']
+    points, normals = _samples('sphere', 300, 6)
+    points[0, 0] = np.nan
+    broken = cloud_to_msg(points, -normals, np.zeros(300), np.zeros(300, dtype=int), Header(frame_id='world'))
+    nan = _call(executor, clients['recognize'], Recognize.Request(cloud=broken))
+    assert not nan.success and 'NaN' in nan.message
+    publisher.publish(_cloud('sphere', seed=7))
+    deadline = time.monotonic() + 20.0
+    while True:
+        latest = _call(executor, clients['recognize'], Recognize.Request())
+        if latest.success or time.monotonic() > deadline:
+            break
+        executor.spin_once(timeout_sec=0.2)
+    assert latest.success, latest.message
+    assert latest.label == 'sphere'
