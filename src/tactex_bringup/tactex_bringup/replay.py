@@ -139,12 +139,15 @@ def message_class(msgtype):
         raise ReplayError(f'message type {msgtype} is not installed; cannot publish it') from None
 
 
-def replay_bag(path, rate=1.0, namespace=None, topics=None, loop=False, log=print, ack_timeout=5.0):
+def replay_bag(path, rate=1.0, namespace=None, topics=None, loop=False, log=print, ack_timeout=5.0,
+               discovery_timeout=5.0):
     """Republish the bag at ``path`` with LOCKSTEP QoS and its own /clock until done (or forever with ``loop``).
 
-    Each pass starts the clock again at the bag's first log time, as ``ros2 bag play --loop`` does. At the
-    end it waits up to ``ack_timeout`` s for reliable subscribers to acknowledge, so the last messages
-    are not lost. Returns the number of messages published (without /clock ticks).
+    Before the first message it waits up to ``discovery_timeout`` s until every topic has a subscriber, so a
+    live graph discovered late still gets the start of the bag. Each pass starts the clock again at the
+    bag's first log time, as ``ros2 bag play --loop`` does. At the end it waits up to ``ack_timeout`` s for
+    reliable subscribers to acknowledge, so the last messages are not lost. Returns the number of messages
+    published (without /clock ticks).
     """
     types, messages = read_bag(path)
     mapping = topic_map(types, topics, namespace)
@@ -176,6 +179,9 @@ def replay_bag(path, rate=1.0, namespace=None, topics=None, loop=False, log=prin
                 publishers[event.topic].publish(event.data)  # exact CDR bytes from the bag
                 published += 1
 
+        deadline = time.monotonic() + discovery_timeout
+        while time.monotonic() < deadline and any(p.get_subscription_count() == 0 for p in publishers.values()):
+            time.sleep(0.05)
         log(f'replaying {len(mapping)} topics of {path} at rate {rate or "max"}'
             + (f' into {namespace}' if namespace else ''))
         while True:
