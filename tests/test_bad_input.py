@@ -74,8 +74,9 @@ finite = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e6, max_va
 anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math.inf), st.just(0.0))
 
 
-@pytest.mark.timeout(300)
-def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros):
+@pytest.mark.timeout(900)
+@pytest.mark.parametrize('examples', [150, pytest.param(1000, marks=pytest.mark.slow)])
+def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples):
     node, executor = ros
     field = start('tactex_field.field_node')
     try:
@@ -86,7 +87,7 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros):
         assert client.server_is_ready()
         answered = []
 
-        @settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+        @settings(max_examples=examples, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
         @given(budget=anything, strategy=st.sampled_from(['', 'dpf', 'dpf+refine', 'random', 'magic', '\x00']),
                seed=st.integers(0, 2**32 - 1), values=st.lists(anything, min_size=10, max_size=10))
         def send(budget, strategy, seed, values):
@@ -113,7 +114,7 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros):
         send()
         assert field.poll() is None, output_of(field)
         rejected = [a for a in answered if a != 'valid']
-        assert len(answered) == 150 and rejected
+        assert len(answered) == examples and rejected
         assert any('sim_time_budget' in m for m in rejected) and len(set(rejected)) >= 3  # specific reasons
     finally:
         field.terminate()
