@@ -100,8 +100,7 @@ def _explore(args, console):
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
                              bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
                              namespace=args.namespace, params_file=args.params_file,
-                             discovery_range=args.discovery.upper(), progress=not args.no_progress,
-                             foxglove_port=args.foxglove)
+                             discovery_range=args.discovery.upper(), foxglove_port=args.foxglove)
     progress = Progress(TextColumn('[bold]exploring'), BarColumn(), TextColumn('{task.fields[status]}'),
                         TimeElapsedColumn(), console=console, transient=True, disable=args.no_progress)
     state = {'task': None, 'samples': None, 'scored': None, 'coverage': 0.0}
@@ -122,7 +121,7 @@ def _explore(args, console):
                                f'coverage@5mm {state["coverage"]:.2f}')
 
     with progress:
-        summary = run_exploration(options, console, on_progress)
+        summary = run_exploration(options, on_progress)
     table = Table(title=f'tactex explore: {summary["object"]}, seed {summary["seed"]}', show_header=False)
     for key in ('termination', 'sim_time_s', 'wall_time_s', 'real_time_factor', 'contacts', 'coverage_5mm',
                 'coverage_10mm', 'chamfer_contacts_to_surface_mm', 'bag'):

@@ -66,7 +66,6 @@ class ExploreOptions:
     params_file: str | None = None
     discovery_range: str = 'LOCALHOST'
     startup_timeout: float = 60.0
-    progress: bool = True
     foxglove_port: int = 0     # 0: no live view
     extra: dict = field(default_factory=dict)   # extra node parameters: {node: {name: value}}
 
@@ -166,9 +165,8 @@ class _Monitor:
 class Run:
     """One exploration run and its resources; use as a context manager so everything is always released."""
 
-    def __init__(self, options, console):
+    def __init__(self, options):
         self.options = options
-        self.console = console
         self.scene = resolve_object(options.object, options.size)
         self.bag_path = Path(options.bag) if options.bag else default_bag_path(self.scene.name, options.seed)
         if self.bag_path.exists():
@@ -285,15 +283,14 @@ class Run:
         return codes
 
 
-def summarize(run, result, wall_time, total_wall_time):
-    """The run summary (see README); metrics from the final contact cloud against the true mesh."""
+def summarize(run, result, wall_time):
+    """The run's figures (see README); metrics from the final contact cloud against the true mesh."""
     options, scene = run.options, run.scene
     points = cloud_from_msg(run.monitor.cloud)[0] if run.monitor.cloud is not None else np.zeros((0, 3))
     metrics = evaluation.summarize_metrics(points, scene)
     summary = {
         'object': scene.name, 'strategy': options.strategy, 'seed': options.seed,
         'sim_time_s': round(float(result.sim_time), 6), 'wall_time_s': round(wall_time, 3),
-        'total_wall_time_s': round(total_wall_time, 3),
         'real_time_factor': round(float(result.sim_time) / wall_time, 3) if wall_time > 0 else None,
         'termination': result.termination, 'steps': int(result.steps), 'contacts': int(len(points)),
         'contact_readings': int(result.contact_readings),
@@ -311,14 +308,14 @@ def summarize(run, result, wall_time, total_wall_time):
     return summary
 
 
-def run_exploration(options, console, progress=None):
+def run_exploration(options, progress=None):
     """Run one exploration end to end and return its summary (also written to the bag and --summary)."""
     began = time.monotonic()
-    with Run(options, console) as run:
+    with Run(options) as run:
         run.start()
         result, wall = run.explore(progress)
-        summary_partial = summarize(run, result, wall, 0.0)
-    summary = dict(summary_partial)
+        summary = summarize(run, result, wall)
+    # after the graph is down and the bag is final
     summary['total_wall_time_s'] = round(time.monotonic() - began, 3)
     summary['bag'] = str(run.bag_path)
     summary['topics'] = bag_io.topic_counts(run.bag_path)
