@@ -3,7 +3,8 @@
 Strategies:
 - ``dpf``: the dynamic potential field of the paper's section 3 with its reconfiguration observer.
 - ``dpf+refine``: ``dpf`` plus the paper's improvements: attractive sources at the centres of the largest
-  faces of a periodic triangulation, and eight attractive charges around every isolated contact.
+  faces of a periodic triangulation, and cubically arranged attractive charges around every isolated contact
+  (the corners in front of the touched surface).
 - ``random``: the baseline: all RCPs head for one random target in the exploration space at a time (same
   hand, controller, speed limit and budget); a new target when an RCP reaches it, touches the object, or
   after a timeout.
@@ -103,8 +104,12 @@ class Exploration:
             return 'coverage_target'
         return ''
 
-    def step(self, stamp_ns, rcp_positions, rcp_speeds, tcp_speed, rcp_in_contact, rcp_normals, contact_positions):
-        """Update with one step's observations; return (RCP velocity targets n×3, go_home flag)."""
+    def step(self, stamp_ns, rcp_positions, rcp_speeds, tcp_speed, rcp_in_contact, rcp_normals, contact_positions,
+             contact_normals):
+        """Update with one step's observations; return (RCP velocity targets n×3, go_home flag).
+
+        ``contact_positions`` and ``contact_normals`` (outward estimates) are every in-contact reading of the step.
+        """
         if self.start_ns is None:
             self.start_ns = stamp_ns
             self._home = np.array(rcp_positions, dtype=float)
@@ -114,7 +119,8 @@ class Exploration:
         deleted, inserted = self.field.observe(rcp_positions, rcp_in_contact, contact_positions)
         self._progress += deleted + len(inserted)
         if self._isolated:
-            self._charge_isolated(inserted)
+            for index in inserted:
+                self._charge_isolated(np.asarray(contact_positions[index]), np.asarray(contact_normals[index]))
         if t >= self._next_refine:
             self._next_refine += self.config.refine_period
             self.coverage = coverage_estimate(self.field.repulsive, self.config.coverage_radius, self._rng)
@@ -132,13 +138,17 @@ class Exploration:
         velocities = self.field.velocities(rcp_positions, invert_attractive=mode == SMALL)
         return tangential(velocities, rcp_normals, rcp_in_contact), False
 
-    def _charge_isolated(self, inserted):
-        """Eight attractive charges around each new contact that has no other contact nearby."""
-        repulsive = self.field.repulsive
-        for contact in inserted:
-            distances = np.linalg.norm(repulsive - contact, axis=1)
-            if np.sum(distances < self.config.isolation_radius) <= 1:  # only itself
-                self.field.add_attractive(cube_corners(contact, self.config.isolation_half_edge))
+    def _charge_isolated(self, contact, normal):
+        """Attractive charges at the corners of a cube around a new contact that has no other contact nearby.
+
+        Corners behind the touched surface (against the estimated outward normal) lie inside the object, where
+        they would only pin the finger to the surface; they are left out.
+        """
+        distances = np.linalg.norm(self.field.repulsive - contact, axis=1)
+        if np.sum(distances < self.config.isolation_radius) > 1:  # another contact besides itself
+            return
+        corners = cube_corners(contact, self.config.isolation_half_edge)
+        self.field.add_attractive(corners[(corners - contact) @ normal >= 0.0])
 
     def _random_velocities(self, t, rcp_positions, rcp_in_contact):
         positions = np.asarray(rcp_positions, dtype=float)

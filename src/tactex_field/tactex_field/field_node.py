@@ -163,10 +163,11 @@ class FieldNode(Node):
         speeds = np.array([np.linalg.norm(xyz(by_name[n].velocity)) for n in self._rcp_names])
         touching = {c.sensor: c for c in contacts.contacts if c.in_contact}
         contact_positions = np.array([xyz(c.position) for c in touching.values()]).reshape(-1, 3)
+        contact_normals = np.array([xyz(c.normal) for c in touching.values()]).reshape(-1, 3)
         in_contact = np.array([n in touching for n in self._rcp_names])
         normals = np.array([xyz(touching[n].normal) if n in touching else np.zeros(3) for n in self._rcp_names])
         velocities, go_home = run.step(stamp_ns, positions, speeds, speeds[self._rcp_names.index(self._tcp_name)],
-                                       in_contact, normals, contact_positions)
+                                       in_contact, normals, contact_positions, contact_normals)
         header = Header(stamp=states.header.stamp, frame_id=self._frame_id)
         mode = RcpTargetArray.HOME if go_home else RcpTargetArray.FIELD
         self._targets_pub.publish(RcpTargetArray(header=header, mode=mode, targets=[

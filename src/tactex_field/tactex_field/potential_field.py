@@ -116,7 +116,8 @@ class DynamicPotentialField:
         self.attractive = np.vstack([self.attractive, np.asarray(positions, dtype=float).reshape(-1, 3)])
 
     def observe(self, rcp_positions, rcp_in_contact, contact_positions):
-        """Apply the update rules for one step; return (number of attractive deleted, inserted repulsive m×3)."""
+        """Apply the update rules for one step; return (number of attractive deleted, indices of the contacts
+        that became repulsive sources)."""
         c = self.config
         before = len(self.attractive)
         free = np.asarray(rcp_positions, dtype=float).reshape(-1, 3)[~np.asarray(rcp_in_contact, dtype=bool)]
@@ -129,9 +130,9 @@ class DynamicPotentialField:
                     keep &= distance.min(axis=1) >= radius
             self.attractive = self.attractive[keep]
         inserted = []
-        for contact in contacts:
+        for index, contact in enumerate(contacts):
             if len(self.repulsive) and np.min(np.linalg.norm(self.repulsive - contact, axis=1)) < c.repulsive_spacing:
                 continue
             self.repulsive = np.vstack([self.repulsive, contact])
-            inserted.append(contact)
-        return before - len(self.attractive), np.array(inserted).reshape(-1, 3)
+            inserted.append(index)
+        return before - len(self.attractive), inserted

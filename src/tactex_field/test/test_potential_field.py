@@ -50,10 +50,10 @@ def test_sources_passed_without_contact_are_deleted_and_contacts_insert_repulsiv
     field = DynamicPotentialField([[0.0, 0, 0], [0.1, 0, 0], [0.2, 0, 0]], FieldConfig(deletion_radius=0.02,
                                                                                           explored_radius=0.02))
     deleted, inserted = field.observe([[0.005, 0, 0], [0.1, 0.0, 0]], [False, True], np.zeros((0, 3)))
-    assert deleted == 1 and len(inserted) == 0  # only the source near the free RCP goes
+    assert deleted == 1 and inserted == []  # only the source near the free RCP goes
     np.testing.assert_allclose(field.attractive, [[0.1, 0, 0], [0.2, 0, 0]])
     deleted, inserted = field.observe(np.zeros((0, 3)), np.zeros(0, bool), [[0.19, 0, 0], [0.191, 0, 0]])
-    assert deleted == 1 and len(inserted) == 1  # explored surface clears its source; the second contact is too close
+    assert deleted == 1 and inserted == [0]  # explored surface clears its source; the second contact is too close
     assert len(field.repulsive) == 1
 
 
@@ -77,7 +77,7 @@ def test_exploration_ends_on_the_budget():
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
     run = Exploration(estimate, 100, 0, 'dpf', FieldConfig())
     assert run.termination(0) == ''
-    run.step(0, np.ones((1, 3)), [0.0], 0.0, [False], np.zeros((1, 3)), np.zeros((0, 3)))
+    run.step(0, np.ones((1, 3)), [0.0], 0.0, [False], np.zeros((1, 3)), np.zeros((0, 3)), np.zeros((0, 3)))
     assert run.termination(99) == '' and run.termination(100) == 'time_budget'
 
 

@@ -57,7 +57,7 @@ def test_small_reconfiguration_lifts_a_pressing_finger_off_the_surface():
     for k in range(40):
         in_contact = position[2] <= 0.05 + 1e-9
         velocities, home = run.step(k * 40_000_000, position[None], [0.0], 0.0, [in_contact], np.array([[0, 0, 1.0]]),
-                                    np.zeros((0, 3)))
+                                    np.zeros((0, 3)), np.zeros((0, 3)))
         position = position + velocities[0] * 0.04
         position[2] = max(position[2], 0.05)  # the surface stops it
         heights.append(position[2])
@@ -74,7 +74,7 @@ def test_large_reconfiguration_after_ineffective_small_ones_sends_the_robot_home
     go_home = []
     for k in range(150):  # a robot that cannot move at all: every small reconfiguration is ineffective
         _, home = run.step(k * 40_000_000, np.array([[0.0, 0.0, 0.06]]), [0.0], 0.0, [True], np.array([[0, 0, 1.0]]),
-                           np.zeros((0, 3)))
+                           np.zeros((0, 3)), np.zeros((0, 3)))
         go_home.append(home)
     assert len(run.observer.small_times) >= 2 and run.observer.large_times
     assert any(go_home) and go_home.index(True) * 0.04 == pytest.approx(run.observer.large_times[0], abs=1e-9)
@@ -92,17 +92,19 @@ def test_refinement_targets_the_largest_gap():
     assert largest_face_centres(np.zeros((3, 3)), 5).shape == (0, 3)
 
 
-def test_isolated_contact_gets_eight_charges_and_a_neighbour_does_not():
+def test_isolated_contact_gets_the_charges_in_front_of_it_and_a_neighbour_does_not():
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
     run = Exploration(estimate, 10**12, 0, 'dpf+refine', FieldConfig(), ExplorationConfig(refine_period=1e9))
     run.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
     far = np.full((1, 3), 1.0)
-    run.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]])
-    np.testing.assert_allclose(np.sort(run.field.attractive, axis=0),
-                               np.sort(cube_corners([0, 0, 0], run.config.isolation_half_edge), axis=0))
-    run.step(1, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.01, 0.0, 0.0]])
-    assert len(run.field.attractive) == 8  # the second contact has a neighbour: no new charges
+    up = [[0.0, 0.0, 1.0]]
+    run.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]], up)
+    corners = cube_corners([0, 0, 0], run.config.isolation_half_edge)
+    np.testing.assert_allclose(np.sort(run.field.attractive, axis=0), np.sort(corners[corners[:, 2] > 0], axis=0))
+    # four charges: the corners below the touched (upward-facing) surface would lie inside the object
+    run.step(1, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.01, 0.0, 0.0]], up)
+    assert len(run.field.attractive) == 4  # the second contact has a neighbour: no new charges
     plain = Exploration(estimate, 10**12, 0, 'dpf', FieldConfig(), ExplorationConfig(refine_period=1e9))
     plain.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
-    plain.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]])
+    plain.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]])
     assert len(plain.field.attractive) == 0  # dpf without the improvement
