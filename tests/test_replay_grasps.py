@@ -12,6 +12,7 @@ import sys
 import tempfile
 import time
 
+import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -27,12 +28,14 @@ DOMAIN = 96
 @pytest.mark.timeout(900)
 def test_replayed_bag_gives_the_ranking_of_its_final_point_set(tmp_path, run_tactex):
     bag = tmp_path / 'bag'
-    explored = run_tactex('explore', '--object', 'box', '--sim-time', '40', '--seed', '2', '--bag', str(bag),
-                          '--no-progress')
+    # a run whose final set yields affordances (deterministic: 3 on this box run)
+    explored = run_tactex('explore', '--object', 'box', '--strategy', 'dpf', '--sim-time', '60', '--seed', '1',
+                          '--bag', str(bag), '--no-progress')
     assert explored.returncode == 0, explored.stderr
     offline = run_tactex('grasps', str(bag), '--top', '5', '--json', str(tmp_path / 'offline.json'))
     assert offline.returncode == 0, offline.stderr + offline.stdout
     expected = json.loads((tmp_path / 'offline.json').read_text())
+    assert expected, 'the run must give affordances for the ranking to be compared'
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                AMENT_PREFIX_PATH=sys.prefix)
@@ -65,7 +68,7 @@ def test_replayed_bag_gives_the_ranking_of_its_final_point_set(tmp_path, run_tac
         for mine, recorded in zip(replayed, expected):
             assert mine['faces'] == recorded['faces']
             assert mine['score'] == pytest.approx(recorded['score'], abs=1e-9)
-            assert mine['grasp_points'] == pytest.approx(recorded['grasp_points'], abs=1e-9)
+            np.testing.assert_allclose(mine['grasp_points'], recorded['grasp_points'], atol=1e-9)
     finally:
         executor.shutdown()
         node.destroy_node()
