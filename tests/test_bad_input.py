@@ -170,3 +170,13 @@ def test_out_of_range_parameters_stop_the_node_naming_the_parameter(module, name
     process.wait(timeout=60)
     assert process.returncode == 2
     assert name in output_of(process)
+
+
+def test_malformed_parameter_file_stops_the_node_naming_the_file(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('/**/field:\n  ros__parameters:\n    max_speed: [1, 2\n')
+    process = subprocess.Popen([sys.executable, '-m', 'tactex_field.field_node', '--ros-args', '--params-file',
+                                str(bad)], env=node_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _, errors = process.communicate(timeout=60)
+    assert process.returncode == 2
+    assert 'Traceback' not in errors and str(bad) in errors.strip().splitlines()[-1]

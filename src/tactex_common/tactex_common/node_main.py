@@ -3,6 +3,7 @@
 import sys
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
@@ -10,9 +11,14 @@ def run_node(node_class, args=None):
     """Init rclpy, spin one instance of ``node_class`` until shutdown, then clean up.
 
     A node that cannot start (bad parameter, missing file) raises ``ValueError`` or ``FileNotFoundError``
-    from its constructor; that is reported in one line and the process exits with status 2.
+    from its constructor; that is reported in one line and the process exits with status 2, as is a
+    parameter file rcl cannot parse.
     """
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except RCLError as error:  # e.g. a malformed --params-file
+        print(f'{node_class.__name__}: {error}', file=sys.stderr)
+        sys.exit(2)
     node = None
     try:
         node = node_class()
