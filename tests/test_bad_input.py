@@ -180,3 +180,56 @@ def test_malformed_parameter_file_stops_the_node_naming_the_file(tmp_path):
     _, errors = process.communicate(timeout=60)
     assert process.returncode == 2
     assert 'Traceback' not in errors and str(bad) in errors.strip().splitlines()[-1]
+
+
+@pytest.mark.timeout(120)
+def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ros):
+    from tactex_interfaces.msg import RawContact, RawContactArray, RcpStateArray, RcpTarget, RcpTargetArray, \
+        TactileContactArray
+    from tactex_vmc.kinematics import HandKinematics
+    node, executor = ros
+    vmc = start('tactex_vmc.vmc_node', ('urdf_path', default_urdf_path()))
+    tactile = start('tactex_sim.tactile_node', ('urdf_path', default_urdf_path()))
+    try:
+        states, contacts, commands = [], [], []
+        node.create_subscription(RcpStateArray, 'rcp_states', states.append, LOCKSTEP)
+        node.create_subscription(TactileContactArray, 'contacts', contacts.append, LOCKSTEP)
+        node.create_subscription(JointState, 'joint_commands', commands.append, LOCKSTEP)
+        joints = node.create_publisher(JointState, 'joint_states', LOCKSTEP)
+        raw = node.create_publisher(RawContactArray, 'raw_contacts', LOCKSTEP)
+        targets = node.create_publisher(RcpTargetArray, 'rcp_targets', LOCKSTEP)
+        deadline = time.monotonic() + 30
+        while (joints.get_subscription_count() == 0 or raw.get_subscription_count() == 0) \
+                and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        names = HandKinematics(default_urdf_path(), []).joint_names
+
+        def spin(seconds):
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+
+        for bad in (JointState(name=names, position=[0.0] * (len(names) - 1), velocity=[0.0] * len(names)),
+                    JointState(name=names, position=[math.nan] * len(names), velocity=[0.0] * len(names)),
+                    JointState(name=['no_such_joint'], position=[0.0], velocity=[0.0])):
+            joints.publish(bad)
+        targets.publish(RcpTargetArray(targets=[RcpTarget(name='nowhere')]))  # before any state: dropped
+        bad_contact = RawContact(sensor='x', sensor_id=999, normal_force=1.0)
+        nan_contact = RawContact(sensor='x', sensor_id=0, normal_force=math.nan)
+        raw.publish(RawContactArray(contacts=[bad_contact, nan_contact]))
+        spin(2.0)
+        assert vmc.poll() is None and tactile.poll() is None
+        assert states == [] and commands == []
+        assert len(contacts) == 1 and not any(c.in_contact for c in contacts[0].contacts)  # bad contacts dropped
+        joints.publish(JointState(name=names, position=[0.0] * len(names), velocity=[0.0] * len(names)))
+        spin(2.0)
+        assert len(states) == 1  # a good state is answered
+        nan_target = RcpTarget(name=states[0].rcps[0].name)
+        nan_target.velocity.x = math.nan
+        targets.publish(RcpTargetArray(targets=[nan_target]))
+        spin(1.0)
+        assert commands == [] and vmc.poll() is None
+    finally:
+        for process in (vmc, tactile):
+            process.terminate()
+            process.wait(timeout=10)
