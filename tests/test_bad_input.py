@@ -233,3 +233,44 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
         for process in (vmc, tactile):
             process.terminate()
             process.wait(timeout=10)
+
+
+@pytest.mark.timeout(600)
+def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
+    import numpy as np
+    from std_msgs.msg import Header
+    from tactex_common.conversions import cloud_to_msg
+    from tactex_interfaces.srv import FitSuperquadric, Recognize, ReconstructSurface
+    node, executor = ros
+    recognition = start('tactex_recog.recog_node')
+    try:
+        clients = [node.create_client(kind, name) for kind, name in
+                   ((FitSuperquadric, 'fit_superquadric'), (ReconstructSurface, 'reconstruct_surface'),
+                    (Recognize, 'recognize'))]
+        deadline = time.monotonic() + 60
+        while not all(c.service_is_ready() for c in clients) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        answers = []
+
+        @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+        @given(service=st.integers(0, 2), count=st.integers(0, 60), bad=anything, truncate=st.booleans(),
+               seed=st.integers(0, 1000))
+        def call(service, count, bad, truncate, seed):
+            rng = np.random.default_rng(seed)
+            points = rng.normal(0.0, 0.05, (count, 3))
+            if count:
+                points[rng.integers(count)] = bad
+            cloud = cloud_to_msg(points, rng.normal(size=(count, 3)), np.zeros(count), np.zeros(count, dtype=int),
+                                 Header(frame_id='world'))
+            if truncate and count:
+                cloud.data = cloud.data[:len(cloud.data) // 2]
+            kind = (FitSuperquadric, ReconstructSurface, Recognize)[service]
+            response = wait(executor, clients[service].call_async(kind.Request(cloud=cloud)), timeout=120)
+            answers.append(response.success or bool(response.message))
+
+        call()
+        assert recognition.poll() is None, output_of(recognition)
+        assert len(answers) == 60 and all(answers)  # every request answered: a result or a reason
+    finally:
+        recognition.terminate()
+        recognition.wait(timeout=30)
