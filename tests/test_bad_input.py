@@ -31,8 +31,8 @@ def node_env():
                 AMENT_PREFIX_PATH=sys.prefix)
 
 
-def start(module, *params):
-    args = [sys.executable, '-m', module, '--ros-args', '-r', '__ns:=/fz',
+def start(module, *params, namespace='/fz'):
+    args = [sys.executable, '-m', module, '--ros-args', '-r', f'__ns:={namespace}',
             '--params-file', str(REPO / 'config' / 'tactex.yaml')]
     for name, value in params:
         args += ['-p', f'{name}:={value}']
@@ -187,9 +187,12 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
     from tactex_interfaces.msg import RawContact, RawContactArray, RcpStateArray, RcpTarget, RcpTargetArray, \
         TactileContactArray
     from tactex_vmc.kinematics import HandKinematics
-    node, executor = ros
-    vmc = start('tactex_vmc.vmc_node', ('urdf_path', default_urdf_path()))
-    tactile = start('tactex_sim.tactile_node', ('urdf_path', default_urdf_path()))
+    _, executor = ros
+    # a namespace of its own: the other tests' transient-local joint_commands must not reach this one
+    node = Node('topic_fuzzer', namespace='/fz_topics', context=executor.context)
+    executor.add_node(node)
+    vmc = start('tactex_vmc.vmc_node', ('urdf_path', default_urdf_path()), namespace='/fz_topics')
+    tactile = start('tactex_sim.tactile_node', ('urdf_path', default_urdf_path()), namespace='/fz_topics')
     try:
         states, contacts, commands = [], [], []
         node.create_subscription(RcpStateArray, 'rcp_states', states.append, LOCKSTEP)
@@ -230,6 +233,8 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
         spin(1.0)
         assert commands == [] and vmc.poll() is None
     finally:
+        executor.remove_node(node)
+        node.destroy_node()
         for process in (vmc, tactile):
             process.terminate()
             process.wait(timeout=10)
