@@ -15,6 +15,15 @@
   <exec_depend>python3-rich</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>
 
+  <exec_depend>tactex_field</exec_depend>
+  <exec_depend>tactex_vmc</exec_depend>
+  <exec_depend>tactex_grasp</exec_depend>
+  <exec_depend>tactex_recog</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pybullet</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -16,6 +16,8 @@
   <exec_depend>python3-pybullet</exec_depend>
   <exec_depend>python3-trimesh</exec_depend>
 
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-shapely</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -14,6 +14,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>pinocchio</exec_depend>
 
+  <test_depend>tactex_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
