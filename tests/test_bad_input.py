@@ -112,7 +112,20 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
             answered.append(result.message)
 
         send()
+        # malformed lockstep inputs are dropped too (a NaN contact would poison the field)
+        from tactex_interfaces.msg import RcpState, RcpStateArray, TactileContact, TactileContactArray
+        bad_contact = TactileContact(sensor='palm_sensor', in_contact=True)
+        bad_contact.position.x = math.nan
+        node.create_publisher(TactileContactArray, 'contacts', LOCKSTEP).publish(
+            TactileContactArray(contacts=[bad_contact]))
+        bad_state = RcpState(name='palm_sensor')
+        bad_state.velocity.z = math.inf
+        node.create_publisher(RcpStateArray, 'rcp_states', LOCKSTEP).publish(RcpStateArray(rcps=[bad_state]))
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
         assert field.poll() is None, output_of(field)
+        assert 'dropping contacts' in output_of(field) and 'dropping rcp_states' in output_of(field)
         rejected = [a for a in answered if a != 'valid']
         assert len(answered) == examples and rejected
         assert any('sim_time_budget' in m for m in rejected) and len(set(rejected)) >= 3  # specific reasons

@@ -124,10 +124,21 @@ class FieldNode(Node):
 
     # ---- lockstep inputs -------------------------------------------------------------------------------
     def _on_states(self, msg):
+        values = [xyz(r.position) for r in msg.rcps] + [xyz(r.velocity) for r in msg.rcps]
+        if not all(np.all(np.isfinite(v)) for v in values):
+            self.get_logger().warn('dropping rcp_states with non-finite values', throttle_duration_sec=2.0)
+            return
         self._states[ns_from_time(msg.header.stamp)] = msg
         self._advance()
 
     def _on_contacts(self, msg):
+        touching = [c for c in msg.contacts if c.in_contact]
+        values = [xyz(c.position) for c in touching] + [xyz(c.normal) for c in touching]
+        if not all(np.all(np.isfinite(v)) for v in values) \
+                or any(abs(np.linalg.norm(xyz(c.normal)) - 1.0) > 1e-3 for c in touching):
+            self.get_logger().warn('dropping contacts with non-finite positions or non-unit normals',
+                                   throttle_duration_sec=2.0)
+            return
         self._contacts[ns_from_time(msg.header.stamp)] = msg
         self._advance()
 
