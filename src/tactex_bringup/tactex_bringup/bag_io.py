@@ -130,6 +130,42 @@ def read_messages_rosbags(path, typestore=None):
                 typestore.deserialize_cdr(rawdata, connection.msgtype)
 
 
+def _topic_messages(path, name, msgtype):
+    """Raw (connection, data) of the topics whose last name segment is ``name``, in log order."""
+    with Reader(path) as reader:
+        connections = [c for c in reader.connections if c.topic.rsplit('/', 1)[-1] == name
+                       and (msgtype is None or c.msgtype == msgtype)]
+        for connection, _, data in reader.messages(connections=connections):
+            yield connection, data
+
+
+def last_message(path, name, typestore=None, msgtype=None):
+    """The last message of topic ``*/name`` in the bag at ``path``, decoded; None when there is none.
+
+    Only that topic is read, so the final contact_cloud of a long run costs one topic, not the bag.
+    ``msgtype`` optionally restricts the match to one type.
+    """
+    last = None
+    for last in _topic_messages(path, name, msgtype):
+        pass
+    if last is None:
+        return None
+    return (typestore or build_typestore()).deserialize_cdr(last[1], last[0].msgtype)
+
+
+def first_message(path, name, typestore=None, msgtype=None):
+    """The first message of topic ``*/name`` in the bag at ``path``, decoded; None when there is none."""
+    for connection, data in _topic_messages(path, name, msgtype):
+        return (typestore or build_typestore()).deserialize_cdr(data, connection.msgtype)
+    return None
+
+
+def exploration_start(path):
+    """Sim time [s] of the first rcp_targets in the bag: the first step of its exploration (0 when none)."""
+    first = first_message(path, 'rcp_targets')
+    return 0.0 if first is None else first.header.stamp.sec + first.header.stamp.nanosec * 1e-9
+
+
 def read_messages_mcap(path):
     """Yield ``(topic, msgtype, timestamp_ns, message)`` from the .mcap file(s) of the bag at ``path``.
 

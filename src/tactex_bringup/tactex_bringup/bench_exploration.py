@@ -19,7 +19,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from tactex_bringup import evaluation
-from tactex_bringup.bag_io import read_messages_rosbags
+from tactex_bringup.bag_io import exploration_start, last_message
 from tactex_common.conversions import cloud_from_msg
 from tactex_sim.objects import resolve_object
 
@@ -40,15 +40,8 @@ def density_cv(points):
 
 def final_point_set(bag):
     """(points, stamps relative to the first step) of the bag's last contact_cloud."""
-    cloud = None
-    first_stamp = None
-    for topic, _, _, msg in read_messages_rosbags(bag):
-        if topic == '/tactex/rcp_targets' and first_stamp is None:
-            first_stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        elif topic == '/tactex/contact_cloud':
-            cloud = msg
-    points, _, stamps, _ = cloud_from_msg(cloud)
-    return points, stamps - (first_stamp or 0.0)
+    points, _, stamps, _ = cloud_from_msg(last_message(bag, 'contact_cloud'))
+    return points, stamps - exploration_start(bag)
 
 
 def run_one(object_name, strategy, seed, sim_time, runs_dir):

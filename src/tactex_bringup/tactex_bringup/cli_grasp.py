@@ -57,26 +57,19 @@ def register(subparsers):
 # ---- shared -------------------------------------------------------------------------------------------------
 def final_point_set(bag):
     """(points, normals) of the last contact_cloud message of ``bag``; InputError when there is none."""
-    from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
+    from tactex_bringup.bag_io import last_message
     from tactex_common.conversions import cloud_from_msg
 
     path = Path(bag)
     if not (path / 'metadata.yaml').is_file():
         raise InputError(f'not a bag directory: {bag}')
-    # Only the cloud topic is decoded (a standard type), so bags of older custom interfaces still read.
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    last = None
     try:
-        with Reader(path) as reader:
-            clouds = [c for c in reader.connections if c.topic.rsplit('/', 1)[-1] == 'contact_cloud'
-                      and c.msgtype == 'sensor_msgs/msg/PointCloud2']
-            for connection, _, rawdata in reader.messages(connections=clouds):
-                last = (connection, rawdata)
-        if last is None:
+        # Only the cloud topic is decoded (a standard type), so bags of older custom interfaces still read.
+        msg = last_message(path, 'contact_cloud', get_typestore(Stores.ROS2_JAZZY), 'sensor_msgs/msg/PointCloud2')
+        if msg is None:
             raise InputError(f'bag {bag} holds no contact_cloud message')
-        msg = typestore.deserialize_cdr(last[1], last[0].msgtype)
         points, normals, _, _ = cloud_from_msg(msg)
     except InputError:
         raise

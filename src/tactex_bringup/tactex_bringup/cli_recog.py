@@ -19,27 +19,21 @@ class BagError(ValueError):
 
 def last_cloud(bag):
     """(points N×3, outward normals N×3, stamps N) of the last ``*/contact_cloud`` message of ``bag``."""
-    from rosbags.rosbag2 import Reader
     from rosbags.rosbag2.errors import ReaderError
 
-    from tactex_bringup.bag_io import build_typestore
+    from tactex_bringup.bag_io import last_message
     from tactex_common.conversions import cloud_from_msg
 
     if not Path(bag).is_dir():
         raise BagError(f'bag not found: {bag}')
     try:
-        with Reader(bag) as reader:
-            connections = [c for c in reader.connections if c.topic.endswith(CLOUD_TOPIC_SUFFIX)]
-            last = None
-            for connection, _, raw in reader.messages(connections=connections):
-                last = connection, raw
+        cloud = last_message(bag, CLOUD_TOPIC_SUFFIX.lstrip('/'))
     except ReaderError as error:
         raise BagError(f'bag {bag} is not readable: {error}') from None
-    if last is None:
+    if cloud is None:
         raise BagError(f'bag {bag} has no contact_cloud message')
-    connection, raw = last
     try:
-        points, normals, stamps, _ = cloud_from_msg(build_typestore().deserialize_cdr(raw, connection.msgtype))
+        points, normals, stamps, _ = cloud_from_msg(cloud)
     except ValueError as error:
         raise BagError(f'bag {bag}: bad contact_cloud: {error}') from None
     return points, normals, stamps

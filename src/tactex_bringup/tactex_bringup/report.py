@@ -9,25 +9,17 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
 from tactex_bringup import evaluation
-from tactex_bringup.bag_io import read_messages_rosbags
+from tactex_bringup.bag_io import exploration_start, last_message
 from tactex_common.conversions import cloud_from_msg
 from tactex_sim.hand_description import default_urdf_path
 
 
 def _last_messages(bag):
     """Final contact_cloud and joint_states of the bag, and the sim time of its first control step."""
-    cloud = joints = None
-    start = None
-    for topic, _, _, msg in read_messages_rosbags(bag):
-        if topic.endswith('/contact_cloud'):
-            cloud = msg
-        elif topic.endswith('/joint_states'):
-            joints = msg
-        elif topic.endswith('/rcp_targets') and start is None:
-            start = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    cloud, joints = last_message(bag, 'contact_cloud'), last_message(bag, 'joint_states')
     if cloud is None or joints is None:
         raise ValueError(f'{bag} holds no contact_cloud or joint_states')
-    return cloud, joints, start or 0.0
+    return cloud, joints, exploration_start(bag)
 
 
 def render_scene(summary, joints, width=640, height=480):
