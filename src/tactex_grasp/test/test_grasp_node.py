@@ -58,7 +58,11 @@ def node_client():
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         process.terminate()
-        process.wait(timeout=10)
+        try:  # a request still being computed delays the exit; do not leave the node behind
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
 
 
 def _call(executor, client, request, timeout=30.0):
