@@ -182,7 +182,7 @@ class Recorder(Node):
 
 def main(args=None):
     """Run the recorder until shutdown (SIGINT or SIGTERM), then close the bag."""
-    run_node(Recorder, args, finish_callbacks_on_signal=True)
+    run_node(Recorder, args)
 
 
 if __name__ == '__main__':
