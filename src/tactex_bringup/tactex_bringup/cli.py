@@ -2,6 +2,7 @@
 
 import argparse
 import math
+import signal
 import sys
 
 from rich.console import Console
@@ -136,6 +137,9 @@ def _explore(args, console):
 def main(argv=None):
     """Entry point of ``tactex``; returns the exit status."""
     args = build_parser().parse_args(argv)
+    # Ctrl-C stops the graph and finalises the bag, also when started from a shell that ignores SIGINT in
+    # background jobs (CI runners do): Python leaves an inherited SIG_IGN in place otherwise.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     console = Console(stderr=False)
     from tactex_bringup.orchestrator import GraphError
     from tactex_sim.objects import ObjectError
