@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tactex_recog.superquadric import MIN_POINTS, Superquadric, fit_superquadric, sample_surface
+from tactex_recog.superquadric import MIN_POINTS, Superquadric, fit_superquadric, locally_supported, sample_surface
 
 
 def test_samples_lie_on_the_surface_and_normals_point_out(rng, synthetic):
@@ -19,7 +19,7 @@ def test_radial_distance_of_a_sphere_is_the_distance_to_it():
     np.testing.assert_allclose(sphere.radial_distance(points), [0.02, 0.02, 0.05], atol=1e-12)
 
 
-@pytest.mark.parametrize('count,outliers,limit', [(300, 0.0, 0.0006), (30, 0.2, 0.0015)])
+@pytest.mark.parametrize('count,outliers,limit', [(300, 0.0, 0.0006), (300, 0.2, 0.0006), (30, 0.2, 0.0015)])
 def test_fit_recovers_half_views(count, outliers, limit, synthetic):
     rng = np.random.default_rng(3)
     errors = []
@@ -29,6 +29,18 @@ def test_fit_recovers_half_views(count, outliers, limit, synthetic):
         fit = fit_superquadric(points, normals, seed=trial)
         errors.append(fit.model.radial_distance(clean).mean())
     assert np.mean(errors) < limit
+
+
+def test_local_support_separates_gross_outliers_from_the_surface(synthetic):
+    rng = np.random.default_rng(4)
+    kept_inliers, kept_outliers = [], []
+    for _ in range(5):
+        points, normals, clean = synthetic.half_view(synthetic.random_superquadric(rng), 200, rng, outliers=0.2)
+        outlier = np.linalg.norm(points - clean, axis=1) > 0.003
+        supported = locally_supported(points, normals)
+        kept_inliers.append(supported[~outlier].mean())
+        kept_outliers.append(supported[outlier].mean())
+    assert np.mean(kept_inliers) > 0.97 and np.mean(kept_outliers) < 0.15
 
 
 def test_fit_without_normals_finds_a_sphere(rng):
