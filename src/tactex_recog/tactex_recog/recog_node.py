@@ -4,6 +4,7 @@ Requests carry an optional PointCloud2 with outward normals, like ``contact_clou
 latest ``contact_cloud`` received. Every failure is answered with success=false and a message.
 """
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +35,16 @@ class RecognitionNode(Node):
                           minimum=3, maximum=10),
             density_quantile=declare(self, 'density_quantile', 0.02,
                                      'Fraction of lowest-density Poisson vertices removed.',
-                                     minimum=0.0, maximum=0.49))
+                                     minimum=0.0, maximum=0.49),
+            shape_prior=declare(self, 'shape_prior', True, 'Complete the unexplored surface from a '
+                                'superquadric fit before Poisson (when the fit explains the contacts).'),
+            prior_min_inliers=declare(self, 'prior_min_inliers', 0.95, 'Fewest contacts (fraction) the '
+                                      'superquadric must explain to serve as the shape prior.',
+                                      minimum=0.0, maximum=1.0),
+            prior_gap=declare(self, 'prior_gap', 0.008, 'Prior samples only this far from any contact [m].',
+                              minimum=0.001, maximum=0.1),
+            prior_hull_margin=declare(self, 'prior_hull_margin', 0.2, "Prior samples at most this times the "
+                                      "contacts' extent outside their convex hull.", minimum=0.0, maximum=1.0))
         self._seed = declare(self, 'seed', 0, 'Seed of the superquadric search.', minimum=0, maximum=2**31 - 1)
         database_path = declare(self, 'database_path', '', 'Model database JSON (tactex recog learn); '
                                 '"" = none, Recognize then fails.')
@@ -85,12 +95,13 @@ class RecognitionNode(Node):
         try:
             if not np.isfinite(request.density_quantile):
                 raise ValueError(f'density_quantile must be finite, got {request.density_quantile}')
-            config = PoissonConfig(
-                depth=request.depth or self._poisson.depth,
+            config = replace(
+                self._poisson, depth=request.depth or self._poisson.depth,
                 density_quantile=(request.density_quantile if request.density_quantile >= 0.0
                                   else self._poisson.density_quantile))
             header, points, normals = self._cloud(request.cloud)
-            mesh = poisson_surface(points, normals, config)
+            prior = fit_superquadric(points, normals, seed=self._seed) if config.shape_prior else None
+            mesh = poisson_surface(points, normals, config, prior=prior)
         except ValueError as error:
             return _failed(response, error)
         response.success = True

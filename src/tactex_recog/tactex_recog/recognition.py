@@ -37,7 +37,7 @@ def tactile_model(points, normals, poisson=PoissonConfig(), descriptor=Descripto
     """
     points, normals = check_oriented_points(points, normals, MIN_POINTS)
     fit = fit_superquadric(points, normals, seed=seed)
-    mesh = poisson_surface(points, normals, poisson)
+    mesh = poisson_surface(points, normals, poisson, prior=fit)
     return TactileModel(fit=fit, mesh=mesh, descriptor=describe(mesh, fit, descriptor))
 
 

@@ -332,7 +332,7 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
 
 
 def sample_surface(model, count, rng):
-    """Area-uniform samples of a superquadric surface with exact outward normals (for tests and benchmarks)."""
+    """Area-uniform samples of a superquadric surface with exact outward normals, in random order."""
     mesh = model.mesh(resolution=96)
     points, _ = trimesh.sample.sample_surface(mesh, count, seed=int(rng.integers(2**31)))
     # Project back onto the exact surface along the ray from the centre: removes the facet chord error.

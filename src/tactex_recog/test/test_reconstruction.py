@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from tactex_recog.reconstruction import PoissonConfig, chamfer_distance, poisson_surface
+from tactex_recog.reconstruction import PoissonConfig, chamfer_distance, poisson_surface, shape_prior_samples
+from tactex_recog.superquadric import fit_superquadric
 
 
 def test_poisson_of_a_sampled_sphere_is_close_to_it(rng, synthetic):
@@ -26,6 +27,33 @@ def test_density_trimming_removes_vertices(rng, synthetic):
     assert len(trimmed.vertices) < 0.9 * len(full.vertices)
 
 
+def _top_and_sides(mesh, count, rng, synthetic):
+    """Samples of ``mesh`` without its underside: what a hand reaching from above touches in 60 s."""
+    points, normals = synthetic.mesh_samples(mesh, 3 * count, rng)
+    keep = np.flatnonzero(normals[:, 2] > -0.5)[:count]
+    return points[keep], normals[keep]
+
+
+def test_superquadric_prior_closes_the_unexplored_underside_of_a_box(rng, synthetic):
+    box = synthetic.shapes['box']()
+    points, normals = _top_and_sides(box, 400, rng, synthetic)
+    fit = fit_superquadric(points, normals)
+    prior_points, _ = shape_prior_samples(points, fit)
+    assert len(prior_points) > 50 and np.all(prior_points[:, 2] < points[:, 2].max())
+    plain = chamfer_distance(poisson_surface(points, normals), box)[0]
+    completed = chamfer_distance(poisson_surface(points, normals, prior=fit), box)[0]
+    assert completed < 0.6 * plain and completed < 0.0035
+
+
+def test_prior_is_not_used_when_the_superquadric_misses_the_contacts(rng, synthetic):
+    points, normals = _top_and_sides(synthetic.shapes['box'](), 300, rng, synthetic)
+    fit = fit_superquadric(points, normals)
+    strict = PoissonConfig(prior_min_inliers=min(1.0, fit.inlier_fraction + 0.01))
+    assert len(shape_prior_samples(points, fit, strict)[0]) == 0
+    np.testing.assert_array_equal(poisson_surface(points, normals, strict, prior=fit).vertices,
+                                  poisson_surface(points, normals, strict).vertices)
+
+
 def test_poisson_rejects_bad_input(rng, synthetic):
     points, normals = synthetic.mesh_samples(synthetic.shapes['sphere'](), 100, rng)
     with pytest.raises(ValueError, match='at least'):
@@ -38,3 +66,5 @@ def test_poisson_rejects_bad_input(rng, synthetic):
         poisson_surface(points, normals, PoissonConfig(depth=12))
     with pytest.raises(ValueError, match='quantile'):
         poisson_surface(points, normals, PoissonConfig(density_quantile=float('nan')))
+    with pytest.raises(ValueError, match='prior_gap'):
+        poisson_surface(points, normals, PoissonConfig(prior_gap=0.0))
