@@ -3,10 +3,11 @@
 The explored object becomes a dynamic body (V-HACD convex decomposition, a mass, a friction coefficient)
 resting on a table. The hand realises an affordance as a pinch: thumb tip on grasp point a, index and middle
 tips on grasp point b. The wrist pose aligns the hand's pinch axis with the grasp axis and its palm-first
-approach with the affordance's approach direction; grasp points deeper below the explored top than the pinch
-reaches in front of the palm are raised (and fingertips kept off the table). The hand starts backed off along
-the approach with the pinch opened wider than the object, moves in until the palm side touches the object
-(guarded move), closes force-limited (every finger motor's force is capped at
+approach with the affordance's approach direction. The way in is searched on the explored points (never the
+mesh): the grasp points move up the faces and the approach turns about the grasp axis until the opened hand,
+from its start to the grasp, keeps clear of every explored point and of the table. The hand starts backed off
+along the approach with the pinch opened wider than the object, moves in until the palm side touches the
+object (guarded move), closes force-limited (every finger motor's force is capped at
 ``grip_effort_scale`` × its URDF effort, so once the fingers are blocked by the object they press with that
 force), lifts ``lift_height`` within ``lift_time`` and holds ``hold_time``. Success: the object rose by at least
 ``success_fraction`` × ``lift_height`` and still touches the hand at the end.
@@ -21,6 +22,7 @@ import sys
 import tempfile
 
 import numpy as np
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 import trimesh
 
@@ -56,9 +58,14 @@ class TrialConfig:
     time_step: float = 1.0 / 240.0         # [s]
     solver_iterations: int = 50
     clearance: float = 0.012               # pinch opened this much wider than the grasp on each side [m]
-    top_radius: float = 0.04               # explored points this close to the grasp line set the local top [m]
-    reach_margin: float = 0.01             # grasp points end at most the pinch reach - this below the top [m]
-    table_margin: float = 0.005            # fingertip spheres stay this far above the table [m]
+    # Ways in: the approach turned about the grasp axis by one of these [rad]; a tilted hand keeps its palm and
+    # thumb off an object's top where the palm-first approach from above lands on it.
+    approach_tilts: tuple = tuple(np.radians([0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0]))
+    raise_step: float = 0.002              # grasp points move back against the approach in these steps [m]
+    max_raise: float = 0.06                # ... by at most this (the pinch then holds near an edge) [m]
+    path_step: float = 0.01                # the way in is checked for collisions at this spacing [m]
+    body_margin: float = 0.005             # hand spheres keep this from explored points: object pose error [m]
+    table_margin: float = 0.005            # hand spheres stay this far above the table [m]
     squeeze: float = 0.03                  # the closing target is this much narrower than the grasp [m]
     approach_distance: float = 0.06        # start backed off this far along the approach [m]
     guarded: bool = True                   # stop the approach where the palm side first touches the object
@@ -174,27 +181,42 @@ class GraspTrial:
                 self._command(targets_at((step + 1) / steps), effort_scale)
             self._client.stepSimulation()
 
-    def _reachable(self, pinch, grasp_point_a, grasp_point_b, approach, points):
-        """The grasp points moved against ``approach`` to at most the pinch's reach below the top of the explored
-        points around them (the palm would land on the object first), and kept clear of the table."""
-        up = -np.asarray(approach, float) / np.linalg.norm(approach)
-        centre = 0.5 * (np.asarray(grasp_point_a, float) + np.asarray(grasp_point_b, float))
-        shift = 0.0
-        if points is not None and len(points):
-            offsets = np.asarray(points, float) - centre
-            lateral = np.linalg.norm(offsets - np.outer(offsets @ up, up), axis=1)
-            near = offsets[lateral <= self.config.top_radius] @ up
-            if len(near):
-                shift = max(0.0, float(near.max()) - (pinch.reach - self.config.reach_margin))
-        raised_a = np.asarray(grasp_point_a, float) + shift * up
-        raised_b = np.asarray(grasp_point_b, float) + shift * up
-        return self._above_table(pinch, raised_a, raised_b)
+    def _clear_pose(self, pinch, grasp_point_a, grasp_point_b, approach, open_width, points):
+        """(grasp point a, grasp point b, hand approach) of the deepest collision-free way in.
 
-    def _above_table(self, pinch, grasp_point_a, grasp_point_b):
-        """The grasp points raised, if need be, so the fingertip spheres stay clear of the table."""
-        lowest = min(grasp_point_a[2], grasp_point_b[2]) - self.table_top - pinch.tip_radius - self.config.table_margin
-        raise_by = np.array([0.0, 0.0, max(0.0, -lowest)])
-        return np.asarray(grasp_point_a, float) + raise_by, np.asarray(grasp_point_b, float) + raise_by
+        The grasp points may move back against the affordance's ``approach`` (along the faces) in ``raise_step``
+        steps up to ``max_raise``; the hand may come in along that approach turned about the grasp axis by any of
+        ``approach_tilts``. A pose is clear when every sphere of the opened hand (``PinchModel.body_spheres``)
+        keeps ``body_margin`` from the explored ``points`` and ``table_margin`` above the table, at the grasp and
+        at every ``path_step`` back along the hand's approach up to ``approach_distance`` (where it starts). The
+        smallest raise wins, then the smaller tilt. Without a clear pose the affordance comes back unchanged.
+        """
+        cfg = self.config
+        a, b = np.asarray(grasp_point_a, float), np.asarray(grasp_point_b, float)
+        approach = np.asarray(approach, float)
+        axis = (b - a) / np.linalg.norm(b - a)
+        centres, radii = pinch.body_spheres(open_width)
+        tree = cKDTree(np.asarray(points, float)) if points is not None and len(points) else None
+        backs = np.arange(0.0, cfg.approach_distance + 1e-9, cfg.path_step)
+        for lift in np.arange(0.0, cfg.max_raise + 1e-9, cfg.raise_step):
+            raised_a, raised_b = a - lift * approach, b - lift * approach
+            for tilt in sorted(cfg.approach_tilts, key=abs):
+                direction = Rotation.from_rotvec(tilt * axis).apply(approach)
+                if all(self._pose_clear(pinch, raised_a - back * direction, raised_b - back * direction, direction,
+                                        open_width, centres, radii, tree) for back in backs):
+                    return raised_a, raised_b, direction
+        return a, b, approach
+
+    def _pose_clear(self, pinch, grasp_point_a, grasp_point_b, approach, open_width, centres, radii, tree):
+        """Whether the opened hand placed on the grasp points keeps clear of the explored points and the table."""
+        position, rotation = wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, open_width)
+        world = position + centres @ rotation.T
+        if np.min(world[:, 2] - radii) < self.table_top + self.config.table_margin:
+            return False
+        if tree is None:
+            return True
+        distances, _ = tree.query(world)
+        return bool(np.all(distances >= radii + self.config.body_margin))
 
     def _palm_side_touching(self):
         return any(c[3] not in self._pinch_links for c in self._client.getContactPoints(self.hand, self.object))
@@ -209,16 +231,17 @@ class GraspTrial:
     def execute(self, pinch, grasp_point_a, grasp_point_b, approach, points=None):
         """Realise the pinch grasp at the two grasp points, lift and hold; return a TrialResult.
 
-        The pinch reaches only a little way in front of the palm, so grasp points deeper below the top of the
-        explored ``points`` (N×3) are moved up along the approach; the approach is a guarded move that stops
-        where the palm side first touches the object.
+        The grasp points and the approach are first moved to a way in that keeps the opened hand clear of the
+        explored ``points`` (N×3, ``_clear_pose``); the approach is a guarded move that stops where the palm side
+        first touches the object.
         """
         cfg = self.config
-        grasp_point_a, grasp_point_b = self._reachable(pinch, grasp_point_a, grasp_point_b, approach, points)
         width = float(np.linalg.norm(np.asarray(grasp_point_b) - np.asarray(grasp_point_a)))
         if width > pinch.max_width:
             return TrialResult(False, 0.0, False, f'grasp width {width:.3f} m exceeds the pinch spread')
         open_width = min(width + 2 * cfg.clearance, pinch.max_width)
+        grasp_point_a, grasp_point_b, approach = self._clear_pose(pinch, grasp_point_a, grasp_point_b, approach,
+                                                                  open_width, points)
         position, rotation = wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, open_width)
         yaw, pitch, roll = Rotation.from_matrix(rotation).as_euler('ZYX')
         start = position - cfg.approach_distance * rotation @ pinch.approach
@@ -246,8 +269,9 @@ class GraspTrial:
             n: open_posture[n] + f * (closed_posture[n] - open_posture[n]) for n in closed_posture}},
             cfg.grip_effort_scale)
         lifted_position = position + np.array([0.0, 0.0, cfg.lift_height])
-        self._run(cfg.lift_time, lambda f: {**arm_at(f, position, lifted_position), **closed_posture},
-                  cfg.grip_effort_scale)
+        # A cosine speed profile: no velocity step at either end of the lift to jerk the object out of the grip.
+        self._run(cfg.lift_time, lambda f: {**arm_at(0.5 - 0.5 * np.cos(np.pi * f), position, lifted_position),
+                                            **closed_posture}, cfg.grip_effort_scale)
         self._run(cfg.hold_time, lambda f: {**arm_at(1.0, position, lifted_position), **closed_posture},
                   cfg.grip_effort_scale)
         lifted = float(self.object_position()[2] - rest[2])

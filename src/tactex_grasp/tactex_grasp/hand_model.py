@@ -15,6 +15,7 @@ from tactex_grasp.affordances import GraspParameters
 from tactex_vmc.kinematics import HandKinematics
 
 THUMB_TIP, INDEX_TIP, MIDDLE_TIP = 'thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor'
+INDEX_DIP, MIDDLE_DIP = 'index_distal', 'middle_distal'
 PINCH_JOINTS = ('thumb_cmc_abduction', 'thumb_cmc_flexion', 'thumb_mcp', 'thumb_ip',
                 'index_abduction', 'index_mcp', 'index_pip', 'index_dip',
                 'middle_abduction', 'middle_mcp', 'middle_pip', 'middle_dip')
@@ -31,32 +32,54 @@ _MAX_WIDTH = 0.15
 _WIDTH_TOLERANCE = 0.002
 
 
+# The links along each finger, from its base to its tip sensor: their origins are the joints of the chain.
+FINGER_CHAINS = (('thumb_metacarpal', 'thumb_proximal', 'thumb_distal', 'thumb_tip_sensor'),) + tuple(
+    (f'{f}_proximal', f'{f}_middle', f'{f}_distal', f'{f}_tip_sensor') for f in ('index', 'middle', 'ring', 'little'))
+PALM = 'palm'
+_BODY_SPACING = 0.005      # spacing of the spheres that cover a phalanx or the palm: half a phalanx radius [m]
+_PAD_PROUD = 0.0005        # phalanx pads stand this far proud of the phalanx surface (hand_description) [m]
+
+
 def sphere_radii(urdf_path):
     """{link name: radius} of every link whose collision shape is a sphere (the fingertip sensors)."""
+    return _collision_sizes(urdf_path, 'sphere', 'radius')
+
+
+def _collision_sizes(urdf_path, shape, attribute):
+    """{link name: float or float array} of the first ``shape`` collision's ``attribute`` of every link."""
     root = ET.parse(str(urdf_path)).getroot()
-    radii = {}
+    sizes = {}
     for link in root.findall('link'):
-        sphere = link.find('collision/geometry/sphere')
-        if sphere is not None:
-            radii[link.get('name')] = float(sphere.get('radius'))
-    return radii
+        element = link.find(f'collision/geometry/{shape}')
+        if element is not None:
+            values = np.array([float(v) for v in element.get(attribute).split()])
+            sizes[link.get('name')] = float(values[0]) if len(values) == 1 else values
+    return sizes
 
 
 class PinchModel:
     """Pinch postures of the hand: thumb tip opposite the index/middle tips, ``width`` apart (surface to surface).
 
     Vectors are in the hand_base frame (the wrist chain at zero). The hand comes in palm first along ``approach``
-    (the palm normal, +x). The postures keep thumb and fingers nearly straight and the pinch centre ``depth`` in
-    front of the hand axis, so the tips reach well beyond the palm and the thumb's base (a flexed pinch would
-    meet right at the palm, where its knuckles land on the object first); ``reach`` is how far below an object's
-    top the pinch centre then gets before the palm's front (``palm_front`` from the axis) touches it.
+    (the palm normal, +x). The postures keep the thumb nearly straight, put the pinch centre ``depth`` in front
+    of the hand axis and turn the index and middle distal phalanges along the approach (weight ``hook``): straight
+    slanted fingers put their middle phalanges on an object's top edge (pinch centre only ~4 mm below it) before
+    the tips get down the faces. ``body_spheres`` covers the hand in a pinch posture, so the execution can check a
+    way in against the explored points.
     """
 
     approach = np.array([1.0, 0.0, 0.0])
 
-    def __init__(self, urdf_path, depth=0.05, palm_front=0.015):
-        self.kinematics = HandKinematics(str(urdf_path), (THUMB_TIP, INDEX_TIP, MIDDLE_TIP))
+    def __init__(self, urdf_path, depth=0.06, hook=1.0):
+        self.kinematics = HandKinematics(str(urdf_path), (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, INDEX_DIP, MIDDLE_DIP))
+        self._hook = hook
+        self._chains = HandKinematics(str(urdf_path), sum(FINGER_CHAINS, ()))
         radii = sphere_radii(urdf_path)
+        cylinders = _collision_sizes(urdf_path, 'cylinder', 'radius')
+        # Each chain segment is covered by spheres of its phalanx's radius (pads included), the tip by its sphere.
+        self._segment_radii = [cylinders[link] + _PAD_PROUD for chain in FINGER_CHAINS for link in chain[:-1]]
+        self._tip_radii = [radii[chain[-1]] for chain in FINGER_CHAINS]
+        self._palm = self._palm_spheres(_collision_sizes(urdf_path, 'box', 'size')[PALM])
         self.tip_radius = min(radii[INDEX_TIP], radii[MIDDLE_TIP])
         self._reach = radii[THUMB_TIP] + self.tip_radius      # tip-centre distance minus surface distance
         self._index = self.kinematics.index_of(PINCH_JOINTS)
@@ -81,29 +104,61 @@ class PinchModel:
         self.widths = np.array(widths)
         self._postures = np.array(postures)
         self.max_width = float(self.widths[-1])
-        # Narrow pinches may sit nearer the palm than ``depth``; the shallowest one bounds the reach.
-        self.reach = float(min(0.5 * np.add(*self._tips(p)) @ self.approach for p in postures)) - palm_front
+
+    @staticmethod
+    def _palm_spheres(size):
+        """(centres, radius) of spheres on the palm box's mid-plane that cover it (box from z = 0 down)."""
+        thickness, width, length = size
+        radius = 0.5 * thickness + _PAD_PROUD
+        ys = np.arange(-0.5 * width + radius, 0.5 * width - radius + 1e-9, _BODY_SPACING)
+        zs = np.arange(-length + radius, -radius + 1e-9, _BODY_SPACING)
+        centres = np.array([(0.0, y, z) for y in ys for z in zs])
+        return centres, np.full(len(centres), radius)
+
+    def body_spheres(self, width):
+        """(centres N×3 in the hand_base frame, radii N) of spheres covering the palm, every phalanx and every
+        fingertip in the pinch posture ``width`` apart: what must stay clear of the object while the hand moves in.
+        """
+        posture = self.posture(width)
+        q = np.zeros(self._chains.nq)
+        for name, angle in posture.items():
+            q[self._chains.index_of([name])[0]] = angle
+        frames = iter(self._chains.positions(q))
+        centres, radii = [self._palm[0]], [self._palm[1]]
+        segment_radii, tip_radii = iter(self._segment_radii), iter(self._tip_radii)
+        for chain, tip_radius in zip(FINGER_CHAINS, tip_radii):
+            joints = np.array([next(frames) for _ in chain])
+            for start, end in zip(joints[:-1], joints[1:]):
+                count = max(2, int(np.ceil(np.linalg.norm(end - start) / _BODY_SPACING)) + 1)
+                centres.append(start + np.linspace(0.0, 1.0, count)[:, None] * (end - start))
+                radii.append(np.full(count, next(segment_radii)))
+            centres.append(joints[-1:])
+            radii.append([tip_radius])
+        return np.concatenate(centres), np.concatenate(radii)
 
     def _tips(self, x):
         q = np.zeros(self.kinematics.nq)
         q[self._index] = x
-        thumb, index, middle = self.kinematics.positions(q)
+        thumb, index, middle, _, _ = self.kinematics.positions(q)
         return thumb, 0.5 * (index + middle)
 
     def _solve(self, width, depth, start):
         def residuals(x):
             q = np.zeros(self.kinematics.nq)
             q[self._index] = x
-            thumb, index, middle = self.kinematics.positions(q)
+            thumb, index, middle, index_dip, middle_dip = self.kinematics.positions(q)
             fingers = 0.5 * (index + middle)
             gap = fingers - thumb
             centre = 0.5 * (thumb + fingers)
+            # Distal phalanges along the approach: the fingers hook over an object's edge instead of landing on it.
+            hooks = [self._hook * (1.0 - (tip - dip) @ self.approach / np.linalg.norm(tip - dip))
+                     for tip, dip in ((index, index_dip), (middle, middle_dip))]
             return np.concatenate([
                 [np.linalg.norm(gap) - self._reach - width,
-                 3.0 * (gap @ self.approach),                      # pinch axis across the approach
+                 10.0 * (gap @ self.approach),                     # pinch axis across the approach
                  3.0 * (centre @ self.approach - depth),
                  np.linalg.norm(index - middle) - 2.2 * self.tip_radius],   # index and middle side by side
-                _STRAIGHTNESS * (x - self._straight)])
+                hooks, _STRAIGHTNESS * (x - self._straight)])
         return least_squares(residuals, start, bounds=self._bounds).x
 
     def posture(self, width):
