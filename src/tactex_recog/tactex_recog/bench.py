@@ -207,7 +207,7 @@ def _prefix(points, normals, stamps, count):
 def bench_real(bags_db, bags_test, counts=(50, 100, 200, 300, None), log=print):
     """Recognition accuracy and Poisson Chamfer on real explorations: database from ``bags_db``, queries from
     the first N contacts of each ``bags_test`` bag (None = all)."""
-    from tactex_recog.reconstruction import chamfer_distance
+    from tactex_recog.reconstruction import chamfer_distance, poisson_surface
     from tactex_recog.recognition import ModelDatabase, tactile_model
     database = ModelDatabase()
     for bag in bags_db:
@@ -224,13 +224,14 @@ def bench_real(bags_db, bags_test, counts=(50, 100, 200, 300, None), log=print):
             model = tactile_model(*subset)
             result = database.recognize(model.descriptor)
             symmetric, to_truth, from_truth = chamfer_distance(model.mesh, truth)
+            without_prior = chamfer_distance(poisson_surface(*subset), truth)[0]  # the baseline
             queries.append({'bag': Path(bag).name, 'label': label, 'contacts': len(subset[0]),
                             'all_contacts': count is None, 'coverage_10mm': summary.get('coverage_10mm'),
                             'extent_m': float(truth.extents.max()),
                             'predicted': result.label, 'confidence': result.confidence,
                             'alternatives': [r[0] for r in result.ranking[1:4]],
                             'chamfer_mm': 1e3 * symmetric, 'surface_to_truth_mm': 1e3 * to_truth,
-                            'truth_to_surface_mm': 1e3 * from_truth})
+                            'truth_to_surface_mm': 1e3 * from_truth, 'chamfer_without_prior_mm': 1e3 * without_prior})
             log(f"  {Path(bag).name} {len(subset[0])} contacts -> {result.label} ({result.confidence:.2f})")
     return {'database': [str(b) for b in bags_db], 'labels': database.labels, 'queries': queries}
 
@@ -275,6 +276,8 @@ def _real_summary(real):
                 'surface_to_truth_mm_mean': float(np.mean([q['surface_to_truth_mm'] for q in poisson]))
                 if poisson else None,
                 'truth_to_surface_mm_mean': float(np.mean([q['truth_to_surface_mm'] for q in poisson]))
+                if poisson else None,
+                'chamfer_without_prior_mm_mean': float(np.mean([q['chamfer_without_prior_mm'] for q in poisson]))
                 if poisson else None}}
 
 
@@ -335,11 +338,14 @@ def write_report(results, directory):
                       f'{k}: {v:.0%}' for k, v in summary['accuracy_by_contacts'].items()),
                   f"- Poisson on 8–10 cm objects with ≥ 300 contacts ({p['explorations']} explorations): symmetric "
                   f"Chamfer {p['chamfer_mm_mean']:.1f} mm (surface→truth {p['surface_to_truth_mm_mean']:.1f} mm, "
-                  f"truth→surface {p['truth_to_surface_mm_mean']:.1f} mm: the unexplored part of the object)"
+                  f"truth→surface {p['truth_to_surface_mm_mean']:.1f} mm: the unexplored part of the object); "
+                  f"without the superquadric shape prior {p['chamfer_without_prior_mm_mean']:.1f} mm"
                   if p['explorations'] else '- no 8–10 cm exploration with ≥ 300 contacts', '',
-                  '| query | contacts | coverage@10mm | predicted | confidence | Chamfer [mm] |', '|---|---|---|---|---|---|']
+                  '| query | contacts | coverage@10mm | predicted | confidence | Chamfer [mm] | without prior [mm] |',
+                  '|---|---|---|---|---|---|---|']
         lines += [f"| {q['bag']} | {q['contacts']} | {q['coverage_10mm']:.2f} | {q['predicted']}"
-                  f"{'' if q['predicted'] == q['label'] else ' ✗'} | {q['confidence']:.2f} | {q['chamfer_mm']:.1f} |"
+                  f"{'' if q['predicted'] == q['label'] else ' ✗'} | {q['confidence']:.2f} | {q['chamfer_mm']:.1f} | "
+                  f"{q['chamfer_without_prior_mm']:.1f} |"
                   for q in results['real']['queries'] if q['all_contacts']]
         lines.append('')
     if 'recognition_synthetic' in results:

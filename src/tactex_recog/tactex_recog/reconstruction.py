@@ -10,8 +10,8 @@ Poisson closes such a hole with a bulge that misses a box's flat bottom by a cen
 fit explains the contacts (inlier fraction at least ``prior_min_inliers``), oriented samples of it are added
 where no contact lies within ``prior_gap``, at the contacts' spacing, and only within ``prior_hull_margin``
 × extent outside the contacts' convex hull: a superquadric is symmetric, and far beyond the explored region
-(below a cone's base) its mirror half is a guess. Measured on 60 s explorations of 8-10 cm objects: mean
-Chamfer 4.0 mm without, 2.5 mm with the prior (bench/results/recognition.md).
+(below a cone's base) its mirror half is a guess. On 60 s explorations of 8-10 cm objects it brings the mean
+Chamfer distance from about 3.6 mm down to about 2 mm (bench/results/recognition.md).
 """
 
 from dataclasses import dataclass
