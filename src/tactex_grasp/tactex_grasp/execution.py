@@ -59,8 +59,11 @@ class TrialConfig:
     solver_iterations: int = 50
     clearance: float = 0.012               # pinch opened this much wider than the grasp on each side [m]
     # Ways in: the approach turned about the grasp axis by one of these [rad]; a tilted hand keeps its palm and
-    # thumb off an object's top where the palm-first approach from above lands on it.
-    approach_tilts: tuple = tuple(np.radians([0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0]))
+    # thumb off an object's top where the palm-first approach from above lands on it. Up to a horizontal
+    # approach: steeply tilted ways in let the pinch reach deepest down a tall object's sides (cylinder top-1
+    # 4/9 -> 7/9 with the 75 and 90 degree tilts).
+    approach_tilts: tuple = tuple(np.radians([0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0,
+                                              75.0, -75.0, 90.0, -90.0]))
     raise_step: float = 0.002              # grasp points move back against the approach in these steps [m]
     max_raise: float = 0.06                # ... by at most this (the pinch then holds near an edge) [m]
     path_step: float = 0.01                # the way in is checked for collisions at this spacing [m]
