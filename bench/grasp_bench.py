@@ -86,17 +86,26 @@ def main():
         'bags': lifts,
         'parameters': {k: v for k, v in vars(params).items()},
     }
-    for name in sorted({r['object'] for r in lifts}):
-        rows = [r for r in lifts if r['object'] == name]
+    summary['per_object'] = per_object(lifts)
+    (out / 'grasp.json').write_text(json.dumps(summary, indent=2))
+    write_markdown(out / 'grasp.md', summary)
+    plot(out / 'grasp.png', summary)
+
+
+def per_object(lifts):
+    """Trial-weighted success per object; posed variants (``box__r0_0_35``) count as their object."""
+    groups = {}
+    for row in lifts:
+        groups.setdefault(row['object'].split('__')[0], []).append(row)
+    table = {}
+    for name, rows in sorted(groups.items()):
         n = sum(r['trials'] for r in rows)
-        summary['per_object'][name] = {
+        table[name] = {
             'bags': len(rows), 'trials': n,
             'with_affordances': sum(1 for r in rows if r['affordances']),
             'top1_success_rate': sum(r['top1_success_rate'] * r['trials'] for r in rows) / n,
             'top3_success_rate': sum(r['top3_success_rate'] * r['trials'] for r in rows) / n}
-    (out / 'grasp.json').write_text(json.dumps(summary, indent=2))
-    write_markdown(out / 'grasp.md', summary)
-    plot(out / 'grasp.png', summary)
+    return table
 
 
 def write_markdown(path, summary):
