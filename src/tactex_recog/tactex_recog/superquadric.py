@@ -295,6 +295,8 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
         mutation=(0.5, 1.0), recombination=0.9, rng=np.random.default_rng(seed), polish=False,
         vectorized=True, updating='deferred')
 
+    # The rotation vector is valid anywhere; wide bounds keep the local stages off the search box's edge.
+    lower[8:], upper[8:] = -2 * np.pi, 2 * np.pi
     # Short local descents on the trusted sample from the search's best and the best moment guesses: boxy
     # shapes have narrow basins that the evolution alone often misses (measured on synthetic half views).
     # MINPACK's Levenberg-Marquardt costs a third of the bounded trust-region solver per step; it runs
@@ -309,8 +311,6 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
 
     # Cauchy loss on every point (it all but ignores gross outliers), then a soft-L1 refit on the inliers it
     # finds, whose threshold follows the residual spread (MAD) rather than a guess of the noise.
-    # The rotation vector is valid anywhere; wide bounds keep the refinement off the search box's edge.
-    lower[8:], upper[8:] = -2 * np.pi, 2 * np.pi
     arguments = dict(jac=_jacobian, bounds=(lower, upper), x_scale='jac', max_nfev=max_refinements)
     refined = least_squares(_residuals, start, args=(points, normals), loss='cauchy', f_scale=scale,
                             **arguments)
