@@ -5,6 +5,7 @@ project's own interfaces, and can be read back by ``rosbags``, ``mcap_ros2`` and
 """
 
 import os
+import sys
 from pathlib import Path
 
 import yaml
@@ -32,12 +33,14 @@ def topic_selected(topic, prefixes, include_hidden=False):
 def build_typestore(prefixes=None):
     """Return the ROS 2 Jazzy typestore extended by the .msg files installed under the ament prefixes.
 
-    ``prefixes`` defaults to ``AMENT_PREFIX_PATH``. Every ``<prefix>/share/<pkg>/msg/*.msg`` whose type
-    is not in the Jazzy store is registered; a file that does not parse is left out, so a topic of that
-    type is reported as unknown by :meth:`BagWriter.add_topic` instead of breaking every other topic.
+    ``prefixes`` defaults to ``AMENT_PREFIX_PATH`` and this interpreter's prefix (the venv the interfaces are
+    installed into, so ``.venv/bin/tactex`` reads bags without a sourced environment). Every
+    ``<prefix>/share/<pkg>/msg/*.msg`` whose type is not in the Jazzy store is registered; a file that does
+    not parse is left out, so a topic of that type is reported as unknown by :meth:`BagWriter.add_topic`
+    instead of breaking every other topic.
     """
     if prefixes is None:
-        prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+        prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p] + [sys.prefix]
     typestore = get_typestore(Stores.ROS2_JAZZY)
     found = {}
     for prefix in prefixes:

@@ -106,6 +106,11 @@ def test_typestore_registers_msg_files_of_ament_prefixes(tmp_path):
     assert topic_counts(tmp_path / 'bag') == {'/pair': 0}
 
 
+def test_typestore_knows_the_installed_interfaces_without_a_sourced_environment(monkeypatch):
+    monkeypatch.delenv('AMENT_PREFIX_PATH', raising=False)
+    assert 'tactex_interfaces/msg/RcpTargetArray' in build_typestore().fielddefs
+
+
 @pytest.mark.parametrize('topic, prefixes, hidden, expected', [
     ('/clock', ['/'], False, True),
     ('/t/chat', ['/t'], False, True),
