@@ -5,13 +5,16 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from tactex_bringup import evaluation
 from tactex_bringup.bag_io import exploration_start, last_message
 from tactex_common.conversions import cloud_from_msg
+from tactex_common.stdio import quiet_c_output
 from tactex_sim.hand_description import default_urdf_path
+
+with quiet_c_output():   # pybullet prints its build time on import
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
 
 def _last_messages(bag):
@@ -24,7 +27,8 @@ def _last_messages(bag):
 
 def render_scene(summary, joints, width=640, height=480):
     """RGB image of the hand in its final configuration on the object (PyBullet's software renderer)."""
-    client = BulletClient(connection_mode=pybullet.DIRECT)
+    with quiet_c_output():   # and its connection banner
+        client = BulletClient(connection_mode=pybullet.DIRECT)
     try:
         hand = client.loadURDF(default_urdf_path(), useFixedBase=True)
         names = {client.getJointInfo(hand, i)[1].decode(): i for i in range(client.getNumJoints(hand))}
