@@ -13,12 +13,9 @@ force), lifts ``lift_height`` within ``lift_time`` and holds ``hold_time``. Succ
 ``success_fraction`` × ``lift_height`` and still touches the hand at the end.
 """
 
-import contextlib
 from dataclasses import dataclass
 import hashlib
-import os
 from pathlib import Path
-import sys
 import tempfile
 
 import numpy as np
@@ -26,22 +23,9 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 import trimesh
 
+from tactex_common.stdio import quiet_c_output
 
-@contextlib.contextmanager
-def _quiet_stdout():
-    """Silence what PyBullet's C code prints on file descriptor 1 (V-HACD progress, connection banners)."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    with open(os.devnull, 'wb') as null:
-        os.dup2(null.fileno(), 1)
-    try:
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
-with _quiet_stdout():   # pybullet prints its build time on import
+with quiet_c_output():   # pybullet prints its build time on import
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
 
@@ -69,7 +53,10 @@ class TrialConfig:
     path_step: float = 0.01                # the way in is checked for collisions at this spacing [m]
     body_margin: float = 0.005             # hand spheres keep this from explored points: object pose error [m]
     table_margin: float = 0.005            # hand spheres stay this far above the table [m]
-    squeeze: float = 0.03                  # the closing target is this much narrower than the grasp [m]
+    # The closing target is this much narrower than the grasp [m]. A light squeeze: the wide (C-shaped) pinch
+    # driven towards a much narrower posture rolls its tips off a box's faces (box top-1 0/9 at 3 cm, 3/9 at
+    # 2 cm, 6/9 at 1.5 cm, 8/9 at 1 cm and at 0.5 cm).
+    squeeze: float = 0.01
     approach_distance: float = 0.06        # start backed off this far along the approach [m]
     guarded: bool = True                   # stop the approach where the palm side first touches the object
     settle_time: float = 0.3               # object settles on the table [s]
@@ -102,7 +89,7 @@ def convex_decomposition(mesh_path, resolution=200000, cache_dir=None):
     target = cache / f'{Path(mesh_path).stem}-{key}.obj'
     if not target.exists():
         partial = target.with_suffix('.partial.obj')
-        with _quiet_stdout():
+        with quiet_c_output():
             pybullet.vhacd(str(mesh_path), str(partial), str(cache / 'vhacd.log'), resolution=resolution)
         partial.rename(target)
     return str(target)
@@ -134,7 +121,7 @@ class GraspTrial:
 
     def __init__(self, urdf_path, mesh_path, scale, position, orientation, config=TrialConfig()):
         self.config = config
-        with _quiet_stdout():
+        with quiet_c_output():
             self._client = client = BulletClient(connection_mode=pybullet.DIRECT)
         client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
                                          deterministicOverlappingPairs=1)
@@ -150,7 +137,7 @@ class GraspTrial:
                                             fileName=convex_decomposition(mesh_path, config.vhacd_resolution))
         self.object = client.createMultiBody(config.object_mass, shape, basePosition=list(position),
                                              baseOrientation=list(orientation))
-        with _quiet_stdout():
+        with quiet_c_output():
             self.hand = client.loadURDF(str(urdf_path), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
         self.joints, self._efforts, self._pinch_links = {}, {}, set()
         for index in range(client.getNumJoints(self.hand)):

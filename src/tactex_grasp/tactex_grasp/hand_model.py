@@ -16,6 +16,8 @@ from tactex_vmc.kinematics import HandKinematics
 
 THUMB_TIP, INDEX_TIP, MIDDLE_TIP = 'thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor'
 INDEX_DIP, MIDDLE_DIP = 'index_distal', 'middle_distal'
+# The middle joints of the pinching chains (origins of these links): thumb MCP, index and middle PIP.
+KNUCKLES = ('thumb_proximal', 'index_middle', 'middle_middle')
 PINCH_JOINTS = ('thumb_cmc_abduction', 'thumb_cmc_flexion', 'thumb_mcp', 'thumb_ip',
                 'index_abduction', 'index_mcp', 'index_pip', 'index_dip',
                 'middle_abduction', 'middle_mcp', 'middle_pip', 'middle_dip')
@@ -30,6 +32,12 @@ _STRAIGHTNESS = np.array([0.01, 0.01, 0.05, 0.05, 0.01, 0.01, 0.05, 0.05, 0.01, 
 _WIDTH_STEP = 0.01
 _MAX_WIDTH = 0.15
 _WIDTH_TOLERANCE = 0.002
+# Wide pinches are shaped differently from narrow ones, blended linearly in between: a wide pinch takes an
+# object as wide as the hand spans, whose top edges its knuckles and middle phalanges would otherwise land on
+# (box top-1 1/9 with the narrow shape throughout, 8/9 with the blend, both at a 1 cm squeeze). Below the
+# blend the narrow postures stay as they were, so the family still reaches down to the narrow widths the
+# face-distance filter derives from it.
+_WIDE_BLEND = (0.05, 0.09)      # widths where the blend starts and where it is complete [m]
 
 
 # The links along each finger, from its base to its tip sensor: their origins are the joints of the chain.
@@ -66,13 +74,21 @@ class PinchModel:
     slanted fingers put their middle phalanges on an object's top edge (pinch centre only ~4 mm below it) before
     the tips get down the faces. ``body_spheres`` covers the hand in a pinch posture, so the execution can check a
     way in against the explored points.
+
+    Towards the wide end (``_WIDE_BLEND``) the pinch centre moves to ``wide_depth``, the hook weight to
+    ``wide_hook`` and the middle joints of the thumb, index and middle chains are pushed out along the pinch
+    axis to at most ``knuckle_margin`` inside their own tip (weight ``knuckle_weight``): a C-shaped pinch whose
+    knuckles stay out of the space between the tips. A true C (margin >= 0) cannot open 9 cm on this hand.
     """
 
     approach = np.array([1.0, 0.0, 0.0])
 
-    def __init__(self, urdf_path, depth=0.06, hook=1.0):
-        self.kinematics = HandKinematics(str(urdf_path), (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, INDEX_DIP, MIDDLE_DIP))
-        self._hook = hook
+    def __init__(self, urdf_path, depth=0.06, hook=1.0, wide_depth=0.04, wide_hook=0.5, knuckle_margin=-0.005,
+                 knuckle_weight=1.0):
+        self.kinematics = HandKinematics(str(urdf_path), (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, INDEX_DIP, MIDDLE_DIP)
+                                         + KNUCKLES)
+        self._shape = np.array([depth, hook, 0.0]), np.array([wide_depth, wide_hook, knuckle_weight])
+        self._knuckle_margin = knuckle_margin
         self._chains = HandKinematics(str(urdf_path), sum(FINGER_CHAINS, ()))
         radii = sphere_radii(urdf_path)
         cylinders = _collision_sizes(urdf_path, 'cylinder', 'radius')
@@ -90,7 +106,7 @@ class PinchModel:
         # The widest pinch first (from the straight posture), then ever narrower ones from their neighbours;
         # the family is the run of widths that the solver meets within tolerance.
         for width in np.arange(_MAX_WIDTH, -1e-9, -_WIDTH_STEP):
-            posture = self._solve(width, depth, start)
+            posture = self._solve(width, start)
             thumb, fingers = self._tips(posture)
             if abs(np.linalg.norm(fingers - thumb) - self._reach - width) > _WIDTH_TOLERANCE:
                 if widths:
@@ -139,26 +155,34 @@ class PinchModel:
     def _tips(self, x):
         q = np.zeros(self.kinematics.nq)
         q[self._index] = x
-        thumb, index, middle, _, _ = self.kinematics.positions(q)
+        thumb, index, middle = self.kinematics.positions(q)[:3]
         return thumb, 0.5 * (index + middle)
 
-    def _solve(self, width, depth, start):
+    def _solve(self, width, start):
+        blend = float(np.clip((width - _WIDE_BLEND[0]) / (_WIDE_BLEND[1] - _WIDE_BLEND[0]), 0.0, 1.0))
+        narrow, wide = self._shape
+        depth, hook, knuckle_weight = narrow + blend * (wide - narrow)
+
         def residuals(x):
             q = np.zeros(self.kinematics.nq)
             q[self._index] = x
-            thumb, index, middle, index_dip, middle_dip = self.kinematics.positions(q)
+            thumb, index, middle, index_dip, middle_dip, *knuckles = self.kinematics.positions(q)
             fingers = 0.5 * (index + middle)
             gap = fingers - thumb
+            axis = gap / np.linalg.norm(gap)
             centre = 0.5 * (thumb + fingers)
             # Distal phalanges along the approach: the fingers hook over an object's edge instead of landing on it.
-            hooks = [self._hook * (1.0 - (tip - dip) @ self.approach / np.linalg.norm(tip - dip))
+            hooks = [hook * (1.0 - (tip - dip) @ self.approach / np.linalg.norm(tip - dip))
                      for tip, dip in ((index, index_dip), (middle, middle_dip))]
+            # How far each knuckle stands out beyond its own tip along the pinch axis (negative: inside it).
+            outward = [(thumb - knuckles[0]) @ axis, (knuckles[1] - index) @ axis, (knuckles[2] - middle) @ axis]
+            clearance = [knuckle_weight * max(0.0, self._knuckle_margin - o) for o in outward]
             return np.concatenate([
                 [np.linalg.norm(gap) - self._reach - width,
                  10.0 * (gap @ self.approach),                     # pinch axis across the approach
                  3.0 * (centre @ self.approach - depth),
                  np.linalg.norm(index - middle) - 2.2 * self.tip_radius],   # index and middle side by side
-                hooks, _STRAIGHTNESS * (x - self._straight)])
+                hooks, clearance, _STRAIGHTNESS * (x - self._straight)])
         return least_squares(residuals, start, bounds=self._bounds).x
 
     def posture(self, width):
