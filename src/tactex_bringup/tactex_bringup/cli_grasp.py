@@ -164,11 +164,12 @@ def grasps_command(args, console):
         return EXIT_FAILURE
     records = _affordance_records(response)
     table = Table(title=f'grasp affordances: {args.bag}', caption=response.message)
-    for column in ('rank', 'score', 'filters p/s/v/d/a', 'width', 'grasp points a | b [mm]'):
+    for column in ('rank', 'score', 'centre', 'filters p/s/v/d/a', 'width', 'grasp points a | b [mm]'):
         table.add_column(column, justify='right')
     for r in records:
         filters = '/'.join(f'{v:.2f}' for v in r['filters'].values())
-        table.add_row(str(r['rank']), f"{r['score']:.2f}", filters, f"{r['width'] * 1e3:.0f} mm",
+        table.add_row(str(r['rank']), f"{r['score']:.2f}", f"{r['centre_term']:.2f}", filters,
+                      f"{r['width'] * 1e3:.0f} mm",
                       f"{_fmt(r['grasp_points'][0])} | {_fmt(r['grasp_points'][1])}")
     console.print(table)
     if args.json:

@@ -7,6 +7,14 @@ approach, rejects pairs whose grasp axis is nearly parallel to the approach hint
 along the hint perpendicular to the axis, e.g. a bottom face resting on a support); ``min_axis_tilt = 0``
 switches it off and leaves the paper's pipeline alone.
 
+Beyond the paper, the ranking adds a centre term to the score (not a filter: it rejects nothing, and ``score``
+stays the sum of the filter outputs), ``centre_weight × max(0, 1 - offset / centre_offset_scale)``. The offset is
+the grasp centre's distance from the centroid of the occupied ``centre_cell`` cells of the point set (a proxy for
+the centre of mass that the contacts' uneven density does not pull), measured across the approach hint (the hand
+comes from above, so that is the lever arm gravity turns the held object about). A pinch holds the object at two
+patches; an elongated object held off its centre turns out of the grip during the hold (telephone receiver: handle
+pinches 2-4 cm off the centre lifted only 6-8 cm, 1-2 cm off it held). ``centre_weight = 0`` switches it off.
+
 Grasp points are the centre of the overlap region of the two faces in the grasping plane (midway between the
 faces, perpendicular to the mean grasp axis), projected onto each face's plane.
 """
@@ -43,6 +51,11 @@ class GraspParameters:
     max_width: float = 0.11               # face distance: at most the hand's thumb-finger spread [m]
     min_axis_tilt: float = 0.6            # approach: grasp axis at least this far from the approach hint [rad]
     approach_hint: tuple = (0.0, 0.0, -1.0)   # direction the hand prefers to approach in (from above)
+    # Centre term: weight 2 makes a centimetre of offset (0.4) outweigh the usual spread of the filter outputs
+    # between the pinches along one handle; within half the hand length (5 cm) of the centre it has a say.
+    centre_weight: float = 2.0            # centre term: its weight in the ranking (0: off)
+    centre_offset_scale: float = 0.05     # centre term: offset across the approach hint where it reaches 0 [m]
+    centre_cell: float = 0.02             # centre term: cell size of the occupied-cell centroid [m]
 
     def face_parameters(self):
         """The region-growing part."""
@@ -62,7 +75,7 @@ def check_parameters(params):
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             return f"parameter '{name}' must be a finite number, got {value!r}"
         if value < 0 or (value == 0 and name not in ('min_axis_tilt', 'min_overlap_area', 'min_face_area',
-                                                      'min_width', 'outline_radius')):
+                                                      'min_width', 'outline_radius', 'centre_weight')):
             return f"parameter '{name}' must be {'> 0' if value == 0 else '>= 0'}, got {value!r}"
     for angle in ('max_normal_angle', 'max_parallel_angle', 'min_axis_tilt'):
         if getattr(params, angle) > math.pi / 2:
@@ -110,6 +123,12 @@ class Affordance:
     grasp_point_a: np.ndarray
     grasp_point_b: np.ndarray
     approach: np.ndarray          # unit approach direction, perpendicular to the grasp axis
+    centre: float = 0.0           # centre term (module docstring); the ranking key is score + centre
+
+    @property
+    def rank_key(self):
+        """What the affordances are ranked by: the score plus the centre term."""
+        return self.score + self.centre
 
 
 @dataclass
@@ -190,14 +209,35 @@ def approach_direction(axis, params):
     return direction / np.linalg.norm(direction)
 
 
+def occupied_centroid(points, cell):
+    """Centroid of one point per occupied ``cell``-sized grid cell: the explored surface's centre, whatever the
+    density the contacts sample it at."""
+    points = np.asarray(points, dtype=float)
+    _, first = np.unique(np.floor(points / cell).astype(np.int64), axis=0, return_index=True)
+    return points[first].mean(axis=0)
+
+
+def centre_term(midpoint, centre, params):
+    """centre_weight × max(0, 1 - offset / centre_offset_scale), the grasp centre's offset from ``centre`` taken
+    across the approach hint."""
+    hint = np.asarray(params.approach_hint, dtype=float)
+    hint /= np.linalg.norm(hint)
+    offset = np.asarray(midpoint, dtype=float) - centre
+    offset -= (offset @ hint) * hint
+    return params.centre_weight * max(0.0, 1.0 - float(np.linalg.norm(offset)) / params.centre_offset_scale)
+
+
 def _plane_hit(point, axis, face):
     """Where the line through ``point`` along ``axis`` meets the face's plane."""
     t = ((face.centre - point) @ face.normal) / (axis @ face.normal)
     return point + t * axis
 
 
-def evaluate_pair(face_a, face_b, index_a, index_b, params):
-    """Run the pipeline on one ordered pair; return an Affordance or None when a filter rejects it."""
+def evaluate_pair(face_a, face_b, index_a, index_b, params, object_centre=None):
+    """Run the pipeline on one ordered pair; return an Affordance or None when a filter rejects it.
+
+    With the ``object_centre`` (``occupied_centroid``) and ``centre_weight > 0`` it carries the centre term.
+    """
     outputs = {'parallelism': parallelism(face_a, face_b, params)}
     if not outputs['parallelism']:
         return None
@@ -221,24 +261,29 @@ def evaluate_pair(face_a, face_b, index_a, index_b, params):
         outputs['approach'] = approach_filter(axis, params)
         if not outputs['approach']:
             return None
+    centre = 0.0
+    if object_centre is not None and params.centre_weight > 0:
+        centre = centre_term(0.5 * (point_a + point_b), object_centre, params)
     return Affordance(face_a=index_a, face_b=index_b, filters=outputs, score=float(sum(outputs.values())),
                       width=width, overlap_area=float(overlap.area), grasp_point_a=point_a, grasp_point_b=point_b,
-                      approach=approach_direction(axis, params))
+                      approach=approach_direction(axis, params), centre=centre)
 
 
 def plan_grasps(points, normals, params=GraspParameters(), max_results=None):
-    """Faces and ranked affordances (best score first, ties by face indices) of an oriented point set."""
+    """Faces and ranked affordances (best score plus centre term first, ties by face indices) of an oriented
+    point set."""
     start = time.perf_counter()
     faces = grow_faces(points, normals, params.face_parameters(), params.outline_radius)
     normals_matrix = np.array([f.normal for f in faces]).reshape(-1, 3)
     # Only nearly opposing normals can pass the parallelism filter; this prunes the O(F^2) loop cheaply.
     opposing = np.argwhere(np.triu(-normals_matrix @ normals_matrix.T > math.cos(params.max_parallel_angle), 1))
+    centre = occupied_centroid(points, params.centre_cell) if len(opposing) else None
     affordances = []
     for i, j in opposing:
-        affordance = evaluate_pair(faces[i], faces[j], int(i), int(j), params)
+        affordance = evaluate_pair(faces[i], faces[j], int(i), int(j), params, centre)
         if affordance is not None:
             affordances.append(affordance)
-    affordances.sort(key=lambda x: (-x.score, x.face_a, x.face_b))
+    affordances.sort(key=lambda x: (-x.rank_key, x.face_a, x.face_b))
     if max_results is not None:
         affordances = affordances[:max_results]
     return GraspResult(faces=faces, affordances=affordances, compute_time=time.perf_counter() - start)

@@ -28,14 +28,15 @@ def affordance_to_msg(affordance, faces):
         boundary_a=[point(p) for p in face_a.boundary()], boundary_b=[point(p) for p in face_b.boundary()],
         **{name: float(affordance.filters.get(name, 0.0)) for name in FILTERS if name != 'approach'},
         approach_filter=float(affordance.filters.get('approach', 0.0)),
-        score=affordance.score, width=affordance.width, overlap_area=affordance.overlap_area,
+        score=affordance.score, centre_term=affordance.centre, width=affordance.width,
+        overlap_area=affordance.overlap_area,
         grasp_point_a=point(affordance.grasp_point_a), grasp_point_b=point(affordance.grasp_point_b),
         approach=vector3(affordance.approach))
 
 
 def affordance_dict(msg, rank):
     """JSON-ready summary of a GraspAffordance message."""
-    return {'rank': rank, 'score': msg.score, 'faces': [msg.face_a, msg.face_b],
+    return {'rank': rank, 'score': msg.score, 'centre_term': msg.centre_term, 'faces': [msg.face_a, msg.face_b],
             'filters': {'parallelism': msg.parallelism, 'face_size': msg.face_size,
                         'mutual_visibility': msg.mutual_visibility, 'face_distance': msg.face_distance,
                         'approach': msg.approach_filter},

@@ -38,6 +38,10 @@ _WIDTH_TOLERANCE = 0.002
 # blend the narrow postures stay as they were, so the family still reaches down to the narrow widths the
 # face-distance filter derives from it.
 _WIDE_BLEND = (0.05, 0.09)      # widths where the blend starts and where it is complete [m]
+# Narrow pinches put their centre further out (``narrow_depth``), blended in below 3 cm: 6 cm in front of the
+# hand axis the thumb and fingers cannot close below ~2.4 cm, so a 3 cm handle (the telephone receiver's) could
+# be neither accepted by the face-distance filter nor squeezed. The widths from 3 cm up keep their postures.
+_NARROW_BLEND = (0.03, 0.01)    # widths where the narrow blend starts and where it is complete [m]
 
 
 # The links along each finger, from its base to its tip sensor: their origins are the joints of the chain.
@@ -79,16 +83,18 @@ class PinchModel:
     ``wide_hook`` and the middle joints of the thumb, index and middle chains are pushed out along the pinch
     axis to at most ``knuckle_margin`` inside their own tip (weight ``knuckle_weight``): a C-shaped pinch whose
     knuckles stay out of the space between the tips. A true C (margin >= 0) cannot open 9 cm on this hand.
+    Towards the narrow end (``_NARROW_BLEND``) the pinch centre moves out to ``narrow_depth``.
     """
 
     approach = np.array([1.0, 0.0, 0.0])
 
     def __init__(self, urdf_path, depth=0.06, hook=1.0, wide_depth=0.04, wide_hook=0.5, knuckle_margin=-0.005,
-                 knuckle_weight=1.0):
+                 knuckle_weight=1.0, narrow_depth=0.08):
         self.kinematics = HandKinematics(str(urdf_path), (THUMB_TIP, INDEX_TIP, MIDDLE_TIP, INDEX_DIP, MIDDLE_DIP)
                                          + KNUCKLES)
         self._shape = np.array([depth, hook, 0.0]), np.array([wide_depth, wide_hook, knuckle_weight])
         self._knuckle_margin = knuckle_margin
+        self._narrow_depth = narrow_depth
         self._chains = HandKinematics(str(urdf_path), sum(FINGER_CHAINS, ()))
         radii = sphere_radii(urdf_path)
         cylinders = _collision_sizes(urdf_path, 'cylinder', 'radius')
@@ -162,6 +168,8 @@ class PinchModel:
         blend = float(np.clip((width - _WIDE_BLEND[0]) / (_WIDE_BLEND[1] - _WIDE_BLEND[0]), 0.0, 1.0))
         narrow, wide = self._shape
         depth, hook, knuckle_weight = narrow + blend * (wide - narrow)
+        narrowing = float(np.clip((_NARROW_BLEND[0] - width) / (_NARROW_BLEND[0] - _NARROW_BLEND[1]), 0.0, 1.0))
+        depth += narrowing * (self._narrow_depth - depth)
 
         def residuals(x):
             q = np.zeros(self.kinematics.nq)

@@ -77,8 +77,9 @@ def test_valid_request_gets_ranked_affordances(node_client):
     response = _call(executor, client, GetGraspAffordances.Request(cloud=_box_cloud(), max_results=2))
     assert response.success, response.message
     assert 1 <= len(response.affordances) <= 2
-    scores = [a.score for a in response.affordances]
-    assert scores == sorted(scores, reverse=True)
+    ranking = [a.score + a.centre_term for a in response.affordances]
+    assert ranking == sorted(ranking, reverse=True)
+    assert all(0.0 <= a.centre_term for a in response.affordances)
     best = response.affordances[0]
     assert best.score == pytest.approx(best.parallelism + best.face_size + best.mutual_visibility
                                        + best.face_distance + best.approach_filter)

@@ -16,6 +16,8 @@ float64 mutual_visibility
 float64 face_distance
 float64 approach_filter                # optional fifth filter (grasp axis against the approach hint); 0: off
 float64 score                          # sum of the filter outputs
+float64 centre_term                    # ranking term beyond the paper: grasp centre near the point set's centre;
+                                       # affordances are ranked by score + centre_term
 float64 width                          # distance between the faces along the grasp axis [m]
 float64 overlap_area                   # area of the faces' overlap in the grasping plane [m^2]
 geometry_msgs/Point grasp_point_a      # centre of the overlap region projected onto face a (thumb target)
