@@ -67,6 +67,9 @@ class TrialConfig:
     hold_time: float = 1.0                 # [s]
     grip_effort_scale: float = 1.0         # finger motor force cap, times the URDF effort
     success_fraction: float = 0.8          # lifted at least this fraction of lift_height
+    # An object explored in a pose it cannot rest in on a table (tilted) tips over while settling: the explored
+    # points then no longer describe where it is, and the trial reports that instead of trying the grasp.
+    max_settle_tilt: float = np.radians(5.0)   # [rad]
     vhacd_resolution: int = 200000
 
 
@@ -242,8 +245,15 @@ class GraspTrial:
         for name, index in self.joints.items():
             self._client.resetJointState(self.hand, index, float(pose.get(name, 0.0)))
         self._command(pose)
+        explored_orientation = Rotation.from_quat(self._client.getBasePositionAndOrientation(self.object)[1])
         self._run(cfg.settle_time)
         rest = self.object_position()
+        # Tilt only: a spin about the vertical (a cylinder turning on its base) leaves the object where it was.
+        settled = Rotation.from_quat(self._client.getBasePositionAndOrientation(self.object)[1])
+        tilt = float(np.arccos(np.clip((settled * explored_orientation.inv()).apply([0.0, 0.0, 1.0])[2], -1.0, 1.0)))
+        if tilt > cfg.max_settle_tilt:
+            return TrialResult(False, 0.0, False, f'tipped over by {np.degrees(tilt):.0f} deg while settling on the '
+                                                  'table: the explored pose cannot rest there')
 
         def arm_at(fraction, origin, target):
             return {**dict(zip(ARM_JOINTS[:3], origin + fraction * (target - origin))), **wrist}

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from tactex_grasp.execution import TrialConfig, run_trial, wrist_pose
 from tactex_sim.hand_description import default_urdf_path
@@ -29,3 +30,13 @@ def test_a_grasp_wider_than_the_hand_fails_without_simulating_a_lift(pinch):
                                                     scene.orientation), (a, b, np.array([0.0, 0.0, -1.0])),
                        TrialConfig())
     assert not result.success and 'spread' in result.reason
+
+
+def test_an_object_that_cannot_rest_in_its_explored_pose_is_reported_as_tipped_over(pinch):
+    scene = resolve_object('box')
+    tilted = Rotation.from_euler('x', 20.0, degrees=True) * Rotation.from_quat(scene.orientation)
+    a, b = np.array([0.0, 0.035, 0.25]), np.array([0.0, -0.035, 0.25])
+    result = run_trial(default_urdf_path(), pinch, (scene.mesh_path, scene.scale, scene.position,
+                                                    tilted.as_quat()), (a, b, np.array([0.0, 0.0, -1.0])),
+                       TrialConfig())
+    assert not result.success and result.reason.startswith('tipped over')
