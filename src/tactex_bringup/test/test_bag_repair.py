@@ -10,10 +10,8 @@ import time
 
 from mcap.reader import make_reader
 import pytest
-import rclpy
 from rclpy.duration import Duration
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import String
 
 from tactex_bringup.bag_io import BagWriter, build_typestore, read_messages_mcap, read_messages_rosbags, topic_counts
@@ -145,17 +143,6 @@ def test_not_a_bag_is_an_error_naming_it(tmp_path):
 
 
 # ---- a real recorder process, SIGKILLed while it records ------------------------------------------------------
-
-@pytest.fixture(scope='module')
-def node():
-    with pytest.MonkeyPatch.context() as patch:
-        for name, value in ROS_ENV.items():
-            patch.setenv(name, value)
-        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        test_node = rclpy.create_node('repair_test', namespace=NS)
-        yield test_node
-        test_node.destroy_node()
-        rclpy.try_shutdown()
 
 
 @pytest.mark.timeout(120)

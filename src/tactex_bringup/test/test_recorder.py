@@ -8,11 +8,9 @@ import time
 from collections import Counter
 
 import pytest
-import rclpy
 from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
@@ -23,19 +21,6 @@ N = 50
 NS = '/t'
 ROS_ENV = {'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '77'), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
            'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
-
-
-@pytest.fixture(scope='module')
-def node():
-    with pytest.MonkeyPatch.context() as patch:
-        for name, value in ROS_ENV.items():
-            patch.setenv(name, value)
-        # No rclpy signal handlers in the test process, so Ctrl-C and SIGTERM still reach pytest.
-        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        test_node = rclpy.create_node('recorder_test', namespace=NS)
-        yield test_node
-        test_node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def start_recorder(*args):

@@ -1,29 +1,20 @@
 """The grasp node as a process: valid requests are answered, fuzzed malformed ones never crash it."""
 
-import os
-import subprocess
-import sys
-import tempfile
 import time
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-rclpy = pytest.importorskip('rclpy')
-from rclpy.node import Node  # noqa: E402
+pytest.importorskip('rclpy')
 from sensor_msgs.msg import PointCloud2, PointField  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
 from tactex_common.conversions import cloud_to_msg  # noqa: E402
+from tactex_common.testing import call, served_node  # noqa: E402
 from tactex_interfaces.srv import GetGraspAffordances  # noqa: E402
 
 DOMAIN_ID = 79
-
-
-def _log_text(log):
-    log.seek(0)
-    return log.read().decode(errors='replace')
 
 
 def _box_cloud(count=2000, seed=0):
@@ -36,40 +27,14 @@ def _box_cloud(count=2000, seed=0):
 
 @pytest.fixture(scope='module')
 def node_client():
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
-    log = tempfile.TemporaryFile()  # a file, not a pipe: a full pipe would block the node's logging
-    process = subprocess.Popen([sys.executable, '-m', 'tactex_grasp.grasp_node', '--ros-args', '-r', '__ns:=/t'],
-                               env=env, stdout=log, stderr=subprocess.STDOUT)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN_ID)
-    node = Node('grasp_test_client', context=context)
-    client = node.create_client(GetGraspAffordances, '/t/get_grasp_affordances')
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        deadline = time.monotonic() + 60.0
-        while not client.wait_for_service(timeout_sec=0.5):
-            assert process.poll() is None, _log_text(log)
-            assert time.monotonic() < deadline, 'grasp service did not appear'
-        yield process, executor, client
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        process.terminate()
-        try:  # a request still being computed delays the exit; do not leave the node behind
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+    services = {'get_grasp_affordances': GetGraspAffordances}
+    with served_node('tactex_grasp.grasp_node', DOMAIN_ID, services, client_name='grasp_test_client') as (
+            process, executor, clients):
+        yield process, executor, clients['get_grasp_affordances']
 
 
 def _call(executor, client, request, timeout=30.0):
-    future = client.call_async(request)
-    executor.spin_until_future_complete(future, timeout_sec=timeout)
-    assert future.done(), 'no response'
-    return future.result()
+    return call(executor, client, request, timeout)
 
 
 def test_valid_request_gets_ranked_affordances(node_client):

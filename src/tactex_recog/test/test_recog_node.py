@@ -1,22 +1,18 @@
 """The recognition node as a process: each service answers a valid request and names a bad one."""
 
-import os
-import subprocess
-import tempfile
-import sys
 import time
 
 import numpy as np
 import pytest
 import trimesh
 
-rclpy = pytest.importorskip('rclpy')
-from rclpy.node import Node  # noqa: E402
+pytest.importorskip('rclpy')
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 from std_msgs.msg import Header  # noqa: E402
 
 from tactex_common.conversions import cloud_to_msg  # noqa: E402
 from tactex_common.qos import LOCKSTEP  # noqa: E402
+from tactex_common.testing import call, served_node  # noqa: E402
 from tactex_interfaces.srv import FitSuperquadric, Recognize, ReconstructSurface  # noqa: E402
 from tactex_recog.recognition import ModelDatabase, tactile_model  # noqa: E402
 
@@ -38,11 +34,6 @@ def _cloud(label, count=300, seed=0):
     return cloud_to_msg(points, normals, np.zeros(count), np.zeros(count, dtype=int), Header(frame_id='world'))
 
 
-def _log_text(log):
-    log.seek(0)
-    return log.read().decode(errors='replace')
-
-
 @pytest.fixture(scope='module')
 def graph(tmp_path_factory):
     database = ModelDatabase()
@@ -51,45 +42,18 @@ def graph(tmp_path_factory):
             database.add(label, tactile_model(*_samples(label, 300, seed)).descriptor)
     db_path = tmp_path_factory.mktemp('recog') / 'db.json'
     database.save(db_path)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_ID), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
-    log = tempfile.TemporaryFile()  # a file, not a pipe: a full pipe would block the node's logging
-    process = subprocess.Popen([sys.executable, '-m', 'tactex_recog.recog_node', '--ros-args', '-r', '__ns:=/t',
-                                '-p', f'database_path:={db_path}'],
-                               env=env, stdout=log, stderr=subprocess.STDOUT)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN_ID)
-    node = Node('recog_test_client', context=context)
-    clients = {name: node.create_client(kind, f'/t/{name}') for name, kind in
-               (('fit_superquadric', FitSuperquadric), ('reconstruct_surface', ReconstructSurface),
-                ('recognize', Recognize))}
-    publisher = node.create_publisher(PointCloud2, '/t/contact_cloud', LOCKSTEP)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        deadline = time.monotonic() + 60.0
-        for client in clients.values():
-            while not client.wait_for_service(timeout_sec=0.5):
-                assert process.poll() is None, _log_text(log)
-                assert time.monotonic() < deadline, 'recognition services did not appear'
+    services = {'fit_superquadric': FitSuperquadric, 'reconstruct_surface': ReconstructSurface,
+                'recognize': Recognize}
+    with served_node('tactex_recog.recog_node', DOMAIN_ID, services, ros_args=('-p', f'database_path:={db_path}'),
+                     client_name='recog_test_client') as (process, executor, clients):
+        node = executor.get_nodes()[0]
+        publisher = node.create_publisher(PointCloud2, '/t/contact_cloud', LOCKSTEP)
         yield executor, clients, publisher, process
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        process.terminate()
-        try:  # a request still being computed delays the exit; do not leave the node behind
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+        node.destroy_publisher(publisher)
 
 
 def _call(executor, client, request, timeout=60.0):
-    future = client.call_async(request)
-    executor.spin_until_future_complete(future, timeout_sec=timeout)
-    assert future.done(), 'no response'
-    return future.result()
+    return call(executor, client, request, timeout)
 
 
 def test_empty_request_before_any_contact_cloud_fails_clearly(graph):

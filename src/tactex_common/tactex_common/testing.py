@@ -1,0 +1,72 @@
+"""Test support shared by the packages' tests: one tactex node as its own process, served to a client node.
+
+The node runs in its own ROS domain (this host only) with its output in a file, not a pipe (a node logging
+into a full pipe would block); the client node lives in a context of its own, so it does not disturb a
+test process that uses rclpy otherwise.
+"""
+
+import contextlib
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+
+@contextlib.contextmanager
+def served_node(module, domain_id, services, namespace='/t', ros_args=(), client_name='test_client',
+                ready_timeout=60.0, exit_timeout=30.0):
+    """Run ``python -m module`` under ``namespace`` and yield ``(process, executor, clients)`` once every
+    service of ``services`` ({name: srv type}, relative to the namespace) answers; ``clients`` is keyed by name
+    and its node is the executor's only node.
+
+    Raises RuntimeError (with the node's output) when the node exits early and TimeoutError when a service
+    does not appear within ``ready_timeout`` s. On exit the node is terminated and, if a request still being
+    computed keeps it busy for ``exit_timeout`` s, killed, so no node outlives its test.
+    """
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+               AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
+    log = tempfile.TemporaryFile()
+    process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', '-r', f'__ns:={namespace}', *ros_args],
+                               env=env, stdout=log, stderr=subprocess.STDOUT)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = Node(client_name, context=context)
+    clients = {name: node.create_client(kind, f'{namespace}/{name}') for name, kind in services.items()}
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        deadline = time.monotonic() + ready_timeout
+        for name, client in clients.items():
+            while not client.wait_for_service(timeout_sec=0.5):
+                if process.poll() is not None:
+                    log.seek(0)
+                    raise RuntimeError(f'{module} exited with code {process.returncode}:\n'
+                                       f'{log.read().decode(errors="replace")}')
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f'service {namespace}/{name} did not appear within {ready_timeout} s')
+        yield process, executor, clients
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        process.terminate()
+        try:
+            process.wait(timeout=exit_timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        log.close()
+
+
+def call(executor, client, request, timeout):
+    """Send ``request`` and spin ``executor`` until the response; raise TimeoutError after ``timeout`` s."""
+    future = client.call_async(request)
+    executor.spin_until_future_complete(future, timeout_sec=timeout)
+    if not future.done():
+        raise TimeoutError(f'no response from {client.srv_name} within {timeout} s')
+    return future.result()
