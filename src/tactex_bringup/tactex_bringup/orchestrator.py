@@ -5,6 +5,7 @@ The orchestrator is also a small ROS node of the run (action client, progress su
 the run's private ROS domain, so concurrent runs never see each other.
 """
 
+import contextlib
 from dataclasses import dataclass, field
 import datetime
 import json
@@ -13,6 +14,7 @@ from pathlib import Path
 import shutil
 import signal
 import tempfile
+import threading
 import time
 
 import numpy as np
@@ -162,6 +164,29 @@ class _Monitor:
         return wanted <= subscribed
 
 
+@contextlib.contextmanager
+def _sigint_held():
+    """Hold SIGINT while rclpy runs callbacks and deliver it when the block ends.
+
+    A KeyboardInterrupt raised inside rclpy's executor can leave an entity's handle marked in use; destroying
+    the monitor node then waits for ever (a Ctrl-C'd `tactex explore` hung in destroy_when_not_in_use).
+    Only the main thread can set signal handlers; elsewhere the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received = []
+    previous = signal.signal(signal.SIGINT, lambda signum, _frame: received.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if received and callable(previous):
+            previous(signal.SIGINT, None)      # Python's handler: KeyboardInterrupt, here, outside rclpy
+        elif received and previous == signal.SIG_DFL:
+            signal.raise_signal(signal.SIGINT)
+
+
 class Run:
     """One exploration run and its resources; use as a context manager so everything is always released."""
 
@@ -214,7 +239,8 @@ class Run:
 
     def spin(self, timeout):
         """Process ROS callbacks for up to ``timeout`` s; raise GraphError if a node has died."""
-        self.monitor.executor.spin_once(timeout_sec=timeout)
+        with _sigint_held():
+            self.monitor.executor.spin_once(timeout_sec=timeout)
         for process in self.processes:
             if not process.alive():
                 code = process.process.returncode
