@@ -108,13 +108,14 @@ def per_object(lifts):
     return table
 
 
-def _tipped(outcome):
-    return any(rank['reason'].startswith('tipped over') for rank in outcome['ranks'])
+def _held(outcome):
+    return any(rank.get('held') for rank in outcome['ranks'])
 
 
-def tipped_trials(lift):
-    """Trials of one bag whose object tipped over while settling (execution.TrialConfig.max_settle_tilt)."""
-    return sum(_tipped(outcome) for outcome in lift['results'])
+def held_trials(lift):
+    """Trials of one bag whose object cannot rest in its explored pose and was held by the fixture
+    (execution.TrialConfig.hold_unrestable)."""
+    return sum(_held(outcome) for outcome in lift['results'])
 
 
 def write_markdown(path, summary):
@@ -129,21 +130,22 @@ def write_markdown(path, summary):
         lines.append(f'| {name} | ' + ' | '.join(f'{row[s]:.3f} / {cpu[s]:.3f}' for s in SIZES) + ' |')
     lines += ['', '## Lift success (points from real explorations; trials = explored pose + seeded perturbations '
               'of ±5 mm, ±5°)', '',
-              '| bag | contacts | affordances | trials | tipped over | top-1 | top-3 |', '|---|---|---|---|---|---|---|']
+              '| bag | contacts | affordances | trials | held in fixture | top-1 | top-3 |', '|---|---|---|---|---|---|---|']
     for r in summary['bags']:
         lines.append(f"| {Path(r['bag']).name} | {r['contacts']} | {r['affordances']} | {r['trials']} | "
-                     f"{tipped_trials(r)} | {r['top1_success_rate']:.2f} | {r['top3_success_rate']:.2f} |")
+                     f"{held_trials(r)} | {r['top1_success_rate']:.2f} | {r['top3_success_rate']:.2f} |")
     lines += ['', '| object | bags | bags with affordances | trials | top-1 | top-3 |', '|---|---|---|---|---|---|']
     for name, r in summary['per_object'].items():
         lines.append(f"| {name} | {r['bags']} | {r['with_affordances']} | {r['trials']} | "
                      f"{r['top1_success_rate']:.2f} | {r['top3_success_rate']:.2f} |")
-    resting = [(o, r) for r in summary['bags'] for o in r['results'] if not _tipped(o)]
+    resting = [o for r in summary['bags'] for o in r['results'] if not _held(o)]
     lines += ['', f"Overall: {summary['trials']} trials, top-1 {summary['top1_success_rate']:.2f}, "
               f"top-3 {summary['top3_success_rate']:.2f}.", '',
-              'Tipped over: the object, explored in a pose it cannot rest in on a table (tilted), fell over while '
-              'settling, before the hand moved; those trials count as failures above. Over the '
+              'Held in fixture: the object, explored in a pose it cannot rest in on a table (tilted), tips over '
+              'while settling; it is put back and held in its explored pose until the hand has closed, then '
+              'released for the lift. Over the '
               f"{len(resting)} trials whose object rests in its explored pose: top-1 "
-              f"{np.mean([bool(o['ranks']) and o['ranks'][0]['success'] for o, _ in resting]):.2f}.", '']
+              f"{np.mean([bool(o['ranks']) and o['ranks'][0]['success'] for o in resting]):.2f}.", '']
     path.write_text('\n'.join(lines))
 
 

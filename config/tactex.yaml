@@ -8,6 +8,7 @@
     gravity: -9.81
     hand_friction: 0.3
     object_friction: 0.5
+    object_collision: auto    # 'auto': the exact convex hull for a convex mesh, else the concave triangle mesh
     command_timeout: 2.0      # wall seconds before a missing command is reported
     world_frame: world
 

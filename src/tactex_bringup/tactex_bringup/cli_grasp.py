@@ -51,6 +51,9 @@ def register(subparsers):
     test.add_argument('--friction', type=float, default=1.0, help='friction coefficient of object and hand')
     test.add_argument('--mass', type=float, default=0.15, help='object mass [kg]')
     test.add_argument('--json', help='write trials, top1_success_rate, top3_success_rate and details here')
+    test.add_argument('--no-fixture', action='store_true',
+                      help='an object explored in a pose it cannot rest in on the table tips over and the '
+                           'trial fails (default: a fixture holds it there until the hand has closed)')
     test.set_defaults(handler=grasp_test_command)
 
 
@@ -98,7 +101,7 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Header
 
-    from tactex_bringup.processes import DomainLease, NodeProcess, ros_environment, stop_all
+    from tactex_bringup.processes import DomainLease, NodeProcess, ros_environment, sigint_held, stop_all
     from tactex_common.conversions import cloud_to_msg
     from tactex_interfaces.srv import GetGraspAffordances
 
@@ -118,7 +121,8 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
         executor.add_node(node)
         deadline = time.monotonic() + timeout
         while not client.service_is_ready():
-            executor.spin_once(timeout_sec=0.1)
+            with sigint_held():
+                executor.spin_once(timeout_sec=0.1)
             if processes and not processes[0].alive():
                 raise RuntimeError(f'the grasp node exited:\n{processes[0].tail()}')
             if time.monotonic() > deadline:
@@ -128,7 +132,8 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
             cloud=cloud_to_msg(points, normals, np.zeros(count), np.zeros(count, dtype=int), Header(frame_id='world')),
             max_results=int(max_results))
         future = client.call_async(request)
-        executor.spin_until_future_complete(future, timeout_sec=max(1.0, deadline - time.monotonic()))
+        with sigint_held():
+            executor.spin_until_future_complete(future, timeout_sec=max(1.0, deadline - time.monotonic()))
         if not future.done():
             raise RuntimeError('the grasp service did not answer in time')
         executor.shutdown()
@@ -229,7 +234,8 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
         for affordance in result.affordances:
             outcome = run_trial(urdf, pinch, scene, (affordance.grasp_point_a, affordance.grasp_point_b,
                                                      affordance.approach), config or TrialConfig(), offset, points)
-            ranks.append({'success': outcome.success, 'lifted': round(outcome.lifted, 4), 'reason': outcome.reason})
+            ranks.append({'success': outcome.success, 'lifted': round(outcome.lifted, 4), 'reason': outcome.reason,
+                          'held': outcome.held})
             if outcome.success:
                 break
         outcomes.append({'offset': offset, 'ranks': ranks})
@@ -250,8 +256,8 @@ def grasp_test_command(args, console):
         console.print('tactex grasp-test: --friction and --mass must be positive numbers', style='red')
         return EXIT_USAGE
     try:
-        report = lift_test(args.bag, args.trials, args.seed, TrialConfig(object_mass=args.mass,
-                                                                         friction=args.friction))
+        report = lift_test(args.bag, args.trials, args.seed, TrialConfig(
+            object_mass=args.mass, friction=args.friction, hold_unrestable=not args.no_fixture))
     except InputError as error:
         console.print(f'tactex grasp-test: {error}', style='red', highlight=False)
         return EXIT_USAGE

@@ -5,7 +5,6 @@ The orchestrator is also a small ROS node of the run (action client, progress su
 the run's private ROS domain, so concurrent runs never see each other.
 """
 
-import contextlib
 from dataclasses import dataclass, field
 import datetime
 import json
@@ -14,7 +13,6 @@ from pathlib import Path
 import shutil
 import signal
 import tempfile
-import threading
 import time
 
 import numpy as np
@@ -27,7 +25,7 @@ from sensor_msgs.msg import PointCloud2
 import yaml
 
 from tactex_bringup import bag_io, evaluation
-from tactex_bringup.processes import DomainLease, NodeProcess, ros_environment, stop_all
+from tactex_bringup.processes import DomainLease, NodeProcess, ros_environment, sigint_held, stop_all
 from tactex_common.conversions import cloud_from_msg, ns_from_time
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.action import Explore
@@ -164,29 +162,6 @@ class _Monitor:
         return wanted <= subscribed
 
 
-@contextlib.contextmanager
-def _sigint_held():
-    """Hold SIGINT while rclpy runs callbacks and deliver it when the block ends.
-
-    A KeyboardInterrupt raised inside rclpy's executor can leave an entity's handle marked in use; destroying
-    the monitor node then waits for ever (a Ctrl-C'd `tactex explore` hung in destroy_when_not_in_use).
-    Only the main thread can set signal handlers; elsewhere the block runs as it is.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    received = []
-    previous = signal.signal(signal.SIGINT, lambda signum, _frame: received.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        if received and callable(previous):
-            previous(signal.SIGINT, None)      # Python's handler: KeyboardInterrupt, here, outside rclpy
-        elif received and previous == signal.SIG_DFL:
-            signal.raise_signal(signal.SIGINT)
-
-
 class Run:
     """One exploration run and its resources; use as a context manager so everything is always released."""
 
@@ -239,7 +214,7 @@ class Run:
 
     def spin(self, timeout):
         """Process ROS callbacks for up to ``timeout`` s; raise GraphError if a node has died."""
-        with _sigint_held():
+        with sigint_held():
             self.monitor.executor.spin_once(timeout_sec=timeout)
         for process in self.processes:
             if not process.alive():

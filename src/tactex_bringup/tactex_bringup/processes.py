@@ -5,6 +5,7 @@ environment. Children ask the kernel to SIGTERM them when the orchestrator dies 
 process of the graph outlives the CLI even when the CLI is killed.
 """
 
+import contextlib
 import ctypes
 import fcntl
 import os
@@ -13,6 +14,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 _PR_SET_PDEATHSIG = 1
@@ -20,6 +22,29 @@ _PR_SET_PDEATHSIG = 1
 
 def _die_with_parent():
     ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def sigint_held():
+    """Hold SIGINT while rclpy runs callbacks and deliver it when the block ends.
+
+    A KeyboardInterrupt raised inside rclpy's executor can leave an entity's handle marked in use; destroying
+    the node then waits for ever (a Ctrl-C'd `tactex explore` hung in destroy_when_not_in_use).
+    Only the main thread can set signal handlers; elsewhere the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received = []
+    previous = signal.signal(signal.SIGINT, lambda signum, _frame: received.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if received and callable(previous):
+            previous(signal.SIGINT, None)      # Python's handler: KeyboardInterrupt, here, outside rclpy
+        elif received and previous == signal.SIG_DFL:
+            signal.raise_signal(signal.SIGINT)
 
 
 class DomainLease:

@@ -1,7 +1,8 @@
 """Grasp execution and verification in its own PyBullet world (pure: no ROS).
 
 The explored object becomes a dynamic body (V-HACD convex decomposition, a mass, a friction coefficient)
-resting on a table. The hand realises an affordance as a pinch: thumb tip on grasp point a, index and middle
+resting on a table (an object explored in a pose it cannot rest in is held there by a fixture until the hand
+has closed). The hand realises an affordance as a pinch: thumb tip on grasp point a, index and middle
 tips on grasp point b. The wrist pose aligns the hand's pinch axis with the grasp axis and its palm-first
 approach with the affordance's approach direction. The way in is searched on the explored points (never the
 mesh): the grasp points move up the faces and the approach turns about the grasp axis until the opened hand,
@@ -67,9 +68,13 @@ class TrialConfig:
     hold_time: float = 1.0                 # [s]
     grip_effort_scale: float = 1.0         # finger motor force cap, times the URDF effort
     success_fraction: float = 0.8          # lifted at least this fraction of lift_height
-    # An object explored in a pose it cannot rest in on a table (tilted) tips over while settling: the explored
-    # points then no longer describe where it is, and the trial reports that instead of trying the grasp.
+    # An object explored in a pose it cannot rest in on a table (tilted) tips over while settling (more than
+    # max_settle_tilt): the explored points then no longer describe where it is. With hold_unrestable it goes
+    # back to its explored pose and a fixture (a fixed constraint) holds it there, as the object was held while
+    # it was explored, until the hand has closed; the lift starts from the released object (a hand-over).
+    # Without, the trial reports the tip-over as a failure instead of trying the grasp.
     max_settle_tilt: float = np.radians(5.0)   # [rad]
+    hold_unrestable: bool = True
     vhacd_resolution: int = 200000
 
 
@@ -81,6 +86,7 @@ class TrialResult:
     lifted: float              # rise of the object's centre of mass [m]
     in_hand: bool              # the object touches the hand at the end
     reason: str
+    held: bool = False         # held in its explored pose by the fixture until the hand closed
 
 
 def convex_decomposition(mesh_path, resolution=200000, cache_dir=None):
@@ -245,15 +251,19 @@ class GraspTrial:
         for name, index in self.joints.items():
             self._client.resetJointState(self.hand, index, float(pose.get(name, 0.0)))
         self._command(pose)
-        explored_orientation = Rotation.from_quat(self._client.getBasePositionAndOrientation(self.object)[1])
+        explored_pose = self._client.getBasePositionAndOrientation(self.object)
         self._run(cfg.settle_time)
-        rest = self.object_position()
         # Tilt only: a spin about the vertical (a cylinder turning on its base) leaves the object where it was.
         settled = Rotation.from_quat(self._client.getBasePositionAndOrientation(self.object)[1])
-        tilt = float(np.arccos(np.clip((settled * explored_orientation.inv()).apply([0.0, 0.0, 1.0])[2], -1.0, 1.0)))
+        tilt = float(np.arccos(np.clip((settled * Rotation.from_quat(explored_pose[1]).inv()).apply(
+            [0.0, 0.0, 1.0])[2], -1.0, 1.0)))
+        fixture = None
         if tilt > cfg.max_settle_tilt:
-            return TrialResult(False, 0.0, False, f'tipped over by {np.degrees(tilt):.0f} deg while settling on the '
-                                                  'table: the explored pose cannot rest there')
+            if not cfg.hold_unrestable:
+                return TrialResult(False, 0.0, False, f'tipped over by {np.degrees(tilt):.0f} deg while settling on '
+                                                      'the table: the explored pose cannot rest there')
+            fixture = self._hold(*explored_pose)
+        rest = self.object_position()
 
         def arm_at(fraction, origin, target):
             return {**dict(zip(ARM_JOINTS[:3], origin + fraction * (target - origin))), **wrist}
@@ -268,6 +278,8 @@ class GraspTrial:
         self._run(cfg.close_time, lambda f: {**arm_at(1.0, start, position), **{
             n: open_posture[n] + f * (closed_posture[n] - open_posture[n]) for n in closed_posture}},
             cfg.grip_effort_scale)
+        if fixture is not None:
+            self._client.removeConstraint(fixture)
         lifted_position = position + np.array([0.0, 0.0, cfg.lift_height])
         # A cosine speed profile: no velocity step at either end of the lift to jerk the object out of the grip.
         self._run(cfg.lift_time, lambda f: {**arm_at(0.5 - 0.5 * np.cos(np.pi * f), position, lifted_position),
@@ -278,7 +290,17 @@ class GraspTrial:
         in_hand = bool(self._client.getContactPoints(self.hand, self.object))
         success = lifted >= cfg.success_fraction * cfg.lift_height and in_hand
         reason = 'lifted and held' if success else ('dropped' if not in_hand else f'lifted only {lifted:.3f} m')
-        return TrialResult(success, lifted, in_hand, reason)
+        if fixture is not None:
+            reason += f' (tips over by {np.degrees(tilt):.0f} deg on the table: held in a fixture until closed)'
+        return TrialResult(success, lifted, in_hand, reason, held=fixture is not None)
+
+    def _hold(self, position, orientation):
+        """Put the object back at ``position``/``orientation`` at rest and fix it there; return the constraint."""
+        client = self._client
+        client.resetBasePositionAndOrientation(self.object, position, orientation)
+        client.resetBaseVelocity(self.object, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        return client.createConstraint(self.object, -1, -1, -1, pybullet.JOINT_FIXED, [0.0, 0.0, 0.0],
+                                       [0.0, 0.0, 0.0], position, childFrameOrientation=orientation)
 
 
 def run_trial(urdf_path, pinch, scene, affordance_points, config=TrialConfig(), offset=(0.0, 0.0, 0.0),

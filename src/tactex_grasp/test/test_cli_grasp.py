@@ -18,7 +18,8 @@ def test_register_adds_both_commands_with_handlers():
     args = _parse(['grasps', 'some/bag', '--top', '3', '--json', 'x.json'])
     assert args.handler is cli_grasp.grasps_command and args.top == 3 and not args.live
     args = _parse(['grasp-test', 'some/bag', '--trials', '4'])
-    assert args.handler is cli_grasp.grasp_test_command and args.trials == 4
+    assert args.handler is cli_grasp.grasp_test_command and args.trials == 4 and not args.no_fixture
+    assert _parse(['grasp-test', 'some/bag', '--no-fixture']).no_fixture
 
 
 def test_missing_bag_is_one_line_and_exit_2(tmp_path, capsys):

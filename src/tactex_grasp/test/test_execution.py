@@ -32,11 +32,21 @@ def test_a_grasp_wider_than_the_hand_fails_without_simulating_a_lift(pinch):
     assert not result.success and 'spread' in result.reason
 
 
-def test_an_object_that_cannot_rest_in_its_explored_pose_is_reported_as_tipped_over(pinch):
+def _tilted_box_trial(pinch, config):
+    """The box tilted 20 degrees about y (its y faces stay vertical), pinched across them from above."""
     scene = resolve_object('box')
-    tilted = Rotation.from_euler('x', 20.0, degrees=True) * Rotation.from_quat(scene.orientation)
+    tilted = Rotation.from_euler('y', 20.0, degrees=True) * Rotation.from_quat(scene.orientation)
     a, b = np.array([0.0, 0.035, 0.25]), np.array([0.0, -0.035, 0.25])
-    result = run_trial(default_urdf_path(), pinch, (scene.mesh_path, scene.scale, scene.position,
-                                                    tilted.as_quat()), (a, b, np.array([0.0, 0.0, -1.0])),
-                       TrialConfig())
-    assert not result.success and result.reason.startswith('tipped over')
+    return run_trial(default_urdf_path(), pinch, (scene.mesh_path, scene.scale, scene.position, tilted.as_quat()),
+                     (a, b, np.array([0.0, 0.0, -1.0])), config)
+
+
+def test_an_object_that_cannot_rest_in_its_explored_pose_is_reported_as_tipped_over(pinch):
+    result = _tilted_box_trial(pinch, TrialConfig(hold_unrestable=False))
+    assert not result.success and not result.held and result.reason.startswith('tipped over')
+
+
+def test_an_object_that_cannot_rest_in_its_explored_pose_is_held_there_then_released_for_the_lift(pinch):
+    result = _tilted_box_trial(pinch, TrialConfig())
+    assert result.held and 'fixture' in result.reason
+    assert result.lifted > 0.05, result.reason  # it rose with the hand: the fixture let it go

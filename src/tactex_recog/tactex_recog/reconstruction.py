@@ -21,7 +21,7 @@ import open3d as o3d
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 import trimesh
 
-from tactex_recog.superquadric import sample_surface
+from tactex_recog.superquadric import SAMPLING_RESOLUTION, sample_surface
 
 MIN_POINTS = 20
 
@@ -84,15 +84,16 @@ def shape_prior_samples(points, fit, config=PoissonConfig()):
         hull = ConvexHull(points)
     except QhullError:  # flat or degenerate contact set: no volume to bound the prior by
         return empty
+    mesh = fit.model.mesh(resolution=SAMPLING_RESOLUTION)
     samples, sample_normals = sample_surface(fit.model, int(config.prior_samples),
-                                             np.random.default_rng(config.prior_seed))
+                                             np.random.default_rng(config.prior_seed), mesh)
     tree = cKDTree(points)
     outside = (samples @ hull.equations[:, :3].T + hull.equations[:, 3]).max(axis=1)
     extent = float(np.max(np.ptp(points, axis=0)))
     wanted = (tree.query(samples)[0] > config.prior_gap) & (outside < config.prior_hull_margin * extent)
     # As dense as the contacts: the prior fills holes, it must not outweigh what was touched.
     spacing = max(float(np.median(tree.query(points, 2)[0][:, 1])), 1e-3)
-    area = fit.model.mesh().area * wanted.sum() / len(samples)
+    area = mesh.area * wanted.sum() / len(samples)
     chosen = np.flatnonzero(wanted)[:int(area / spacing ** 2)]  # area-uniform samples: any subset is too
     return samples[chosen], sample_normals[chosen]
 

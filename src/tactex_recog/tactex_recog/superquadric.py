@@ -331,9 +331,15 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
                            evaluations=int(evaluations))
 
 
-def sample_surface(model, count, rng):
-    """Area-uniform samples of a superquadric surface with exact outward normals, in random order."""
-    mesh = model.mesh(resolution=96)
+SAMPLING_RESOLUTION = 96
+
+
+def sample_surface(model, count, rng, mesh=None):
+    """Area-uniform samples of a superquadric surface with exact outward normals, in random order.
+
+    ``mesh`` is ``model.mesh(SAMPLING_RESOLUTION)`` when the caller has already built it.
+    """
+    mesh = model.mesh(resolution=SAMPLING_RESOLUTION) if mesh is None else mesh
     points, _ = trimesh.sample.sample_surface(mesh, count, seed=int(rng.integers(2**31)))
     # Project back onto the exact surface along the ray from the centre: removes the facet chord error.
     local = model.to_local(points)

@@ -21,7 +21,7 @@ from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import RawContact, RawContactArray
-from tactex_sim.simulation import HandSimulation, PhysicsConfig
+from tactex_sim.simulation import OBJECT_COLLISIONS, HandSimulation, PhysicsConfig
 
 
 def raw_contact_msg(contact):
@@ -41,7 +41,7 @@ class SimNode(Node):
     def __init__(self):
         super().__init__('sim', start_parameter_services=False, parameter_overrides=[Parameter('use_sim_time', value=False)])
         urdf_path = declare(self, 'urdf_path', '', 'Hand URDF file.')
-        object_mesh = declare(self, 'object_mesh', '', 'Object mesh file (OBJ/STL) loaded as a static concave trimesh.')
+        object_mesh = declare(self, 'object_mesh', '', 'Object mesh file (OBJ/STL) of the static object.')
         object_scale = declare(self, 'object_scale', 1.0, 'Uniform scale applied to the object mesh.',
                                minimum=1e-6, maximum=1e6)
         object_position = declare(self, 'object_position', [0.0, 0.0, 0.25], 'World position of the mesh frame [m].')
@@ -59,6 +59,9 @@ class SimNode(Node):
                                 minimum=0.0, maximum=5.0)
         object_friction = declare(self, 'object_friction', 0.5, 'Lateral friction of the object.',
                                   minimum=0.0, maximum=5.0)
+        object_collision = declare(self, 'object_collision', defaults.object_collision,
+                                   "Object collision shape: 'concave' triangle mesh, 'convex' hull, or 'auto' "
+                                   '(the hull when the mesh is convex: a fingertip cannot slip inside it).')
         self._command_timeout = declare(self, 'command_timeout', 2.0,
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)
@@ -69,6 +72,9 @@ class SimNode(Node):
             raise ValueError("parameter 'urdf_path' is empty")
         if not object_mesh:
             raise ValueError("parameter 'object_mesh' is empty")
+        if object_collision not in OBJECT_COLLISIONS:
+            raise ValueError(f"parameter 'object_collision' must be one of {', '.join(OBJECT_COLLISIONS)}, "
+                             f"got '{object_collision}'")
         home_names = [n for n in home_names if n]
         if home_names and len(home_positions) != len(home_names):
             raise ValueError("parameters 'home_joint_names' and 'home_joint_positions' differ in length")
@@ -76,7 +82,8 @@ class SimNode(Node):
                 not np.isclose(np.linalg.norm(object_orientation), 1.0, atol=1e-3):
             raise ValueError("parameters 'object_position' (3) / 'object_orientation' (unit quaternion, 4) are malformed")
         config = PhysicsConfig(time_step=time_step, substeps=substeps, gravity=gravity, solver_iterations=solver_iterations,
-                               sensor_friction=hand_friction, object_friction=object_friction)
+                               sensor_friction=hand_friction, object_friction=object_friction,
+                               object_collision=object_collision)
         self._sim = HandSimulation(urdf_path, object_mesh, object_scale, object_position, object_orientation,
                                    dict(zip(home_names, home_positions)), config)
         self._joint_index = {name: i for i, name in enumerate(self._sim.joint_names)}

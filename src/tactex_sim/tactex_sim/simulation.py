@@ -1,7 +1,10 @@
 """PyBullet world of the tactex hand and a fixed object (pure: no ROS).
 
 The hand is a fixed-base multibody (the 6-DOF wrist chain starts at the world); the object is a static
-body whose collision shape is the concave triangle mesh itself, so fingers can enter its concavities.
+body. A concave object's collision shape is its triangle mesh itself, so fingers can enter its concavities;
+a convex object's is its exact convex hull: Bullet's triangle mesh is a shell without inside, and a fingertip
+pressed hard against an edge can slip through it and then reports contacts with reversed normals (measured on
+a box turned 35 degrees: 37 % of the fingertip contacts), which a solid hull resolves outwards.
 Joints are velocity-controlled with their URDF effort limits. Stepping is explicit and fixed-step, so
 the same command sequence always gives the same trajectory.
 """
@@ -11,6 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
+import trimesh
+
+OBJECT_COLLISIONS = ('auto', 'concave', 'convex')
 
 
 @dataclass(frozen=True)
@@ -23,6 +29,21 @@ class PhysicsConfig:
     sensor_friction: float = 0.3      # lateral friction of the hand's links (low: fingertips slide)
     object_friction: float = 0.5
     solver_iterations: int = 10
+    object_collision: str = 'auto'    # 'concave' trimesh, 'convex' hull, or 'auto': the hull when the mesh is convex
+
+
+def object_collision_is_concave(mesh_path, mode):
+    """Whether the object's collision shape is its triangle mesh (True) or its convex hull (False).
+
+    ``mode`` 'auto' takes the hull when the mesh is convex: a hull volume within 0.5 % of the mesh's (a
+    watertight mesh; an open one keeps the triangle mesh, whose shell is then all there is).
+    """
+    if mode not in OBJECT_COLLISIONS:
+        raise ValueError(f"object collision must be one of {', '.join(OBJECT_COLLISIONS)}, got '{mode}'")
+    if mode != 'auto':
+        return mode == 'concave'
+    mesh = trimesh.load(mesh_path, force='mesh')
+    return not (mesh.is_watertight and mesh.convex_hull.volume <= 1.005 * abs(mesh.volume))
 
 
 class HandSimulation:
@@ -37,14 +58,17 @@ class HandSimulation:
                                          deterministicOverlappingPairs=1)
         client.setGravity(0.0, 0.0, config.gravity)
         self.hand = client.loadURDF(urdf_path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
+        concave = object_collision_is_concave(object_mesh, config.object_collision)
         shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=object_mesh, meshScale=[object_scale] * 3,
-                                            flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH)
+                                            flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH if concave else 0)
         if shape < 0:
             raise ValueError(f'PyBullet could not load the object mesh {object_mesh}')
         self.object = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
                                              basePosition=list(object_position),
                                              baseOrientation=list(object_orientation))
         client.changeDynamics(self.object, -1, lateralFriction=config.object_friction)
+        if not concave:  # Bullet pads a hull by a 1 mm margin; contacts would lie off the true surface
+            client.changeDynamics(self.object, -1, collisionMargin=0.0)
 
         self.joint_names, self._joint_indices, self.sensor_links, self._sensor_indices = [], [], [], []
         efforts = []
