@@ -32,7 +32,8 @@
     repulsive_charge: 0.5
     softening: 0.005
     deletion_radius: 0.015
-    explored_radius: 0.015
+    explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,
+                              # 0.47 at 0.010, 0.46 at 0.008
     repulsive_spacing: 0.004
     estimate_position_noise: 0.01
     estimate_orientation_noise: 0.05

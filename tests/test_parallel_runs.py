@@ -14,7 +14,8 @@ from tactex_common.conversions import cloud_from_msg, ns_from_time
 
 REPO = Path(__file__).resolve().parents[1]
 CENTER = np.array([0.0, 0.0, 0.25])  # every built-in object's bounding-box centre
-TOLERANCE = 0.004  # sensor noise and pad thickness [m]
+# sensor noise, pad thickness, and a fingertip sinking in at a fast first impact (up to 6 mm measured) [m]
+TOLERANCE = 0.007
 
 
 def on_own_surface(name, points):

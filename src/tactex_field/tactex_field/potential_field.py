@@ -30,7 +30,7 @@ class FieldConfig:
     repulsive_charge: float = 0.5
     softening: float = 0.005
     deletion_radius: float = 0.015
-    explored_radius: float = 0.015
+    explored_radius: float = 0.010      # receiver dpf+refine 60 s, seeds 1-6: coverage@5mm mean 0.40 at 0.015
     repulsive_spacing: float = 0.004
 
 
