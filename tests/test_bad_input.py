@@ -62,11 +62,11 @@ def ros():
     rclpy.try_shutdown(context=context)
 
 
-def wait(executor, future, timeout=60.0):
+def wait(executor, future, what, timeout=60.0):
     deadline = time.monotonic() + timeout
     while not future.done() and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
-    assert future.done(), 'no answer'
+    assert future.done(), f'no answer to {what} within {timeout:.0f} s'
     return future.result()
 
 
@@ -94,14 +94,14 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
             goal = Explore.Goal(sim_time_budget=budget, strategy=strategy, seed=seed)
             p, q, s = goal.object_pose_estimate.position, goal.object_pose_estimate.orientation, goal.object_size_estimate
             p.x, p.y, p.z, q.x, q.y, q.z, q.w, s.x, s.y, s.z = values
-            handle = wait(executor, client.send_goal_async(goal))
+            handle = wait(executor, client.send_goal_async(goal), f'the goal {goal}')
             assert handle.accepted
             result_future = handle.get_result_async()
             deadline = time.monotonic() + 2.0
             while not result_future.done() and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.02)
             if not result_future.done():  # a valid goal: it waits for the (absent) sim; cancel it
-                wait(executor, handle.cancel_goal_async())
+                wait(executor, handle.cancel_goal_async(), f'the cancel of {goal}')
                 deadline = time.monotonic() + 5.0
                 while not result_future.done() and time.monotonic() < deadline:
                     executor.spin_once(timeout_sec=0.02)
@@ -283,7 +283,7 @@ def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
             if truncate and count:
                 cloud.data = cloud.data[:len(cloud.data) // 2]
             kind = (FitSuperquadric, ReconstructSurface, Recognize)[service]
-            response = wait(executor, clients[service].call_async(kind.Request(cloud=cloud)), timeout=120)
+            response = wait(executor, clients[service].call_async(kind.Request(cloud=cloud)), service, timeout=120)
             answers.append(response.success or bool(response.message))
 
         call()
