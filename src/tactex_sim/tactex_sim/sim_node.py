@@ -21,7 +21,7 @@ from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import RawContact, RawContactArray
-from tactex_sim.simulation import OBJECT_COLLISIONS, HandSimulation, PhysicsConfig
+from tactex_sim.simulation import HandSimulation, PhysicsConfig
 
 
 def raw_contact_msg(contact):
@@ -72,9 +72,6 @@ class SimNode(Node):
             raise ValueError("parameter 'urdf_path' is empty")
         if not object_mesh:
             raise ValueError("parameter 'object_mesh' is empty")
-        if object_collision not in OBJECT_COLLISIONS:
-            raise ValueError(f"parameter 'object_collision' must be one of {', '.join(OBJECT_COLLISIONS)}, "
-                             f"got '{object_collision}'")
         home_names = [n for n in home_names if n]
         if home_names and len(home_positions) != len(home_names):
             raise ValueError("parameters 'home_joint_names' and 'home_joint_positions' differ in length")

@@ -39,7 +39,7 @@ def object_collision_is_concave(mesh_path, mode):
     watertight mesh; an open one keeps the triangle mesh, whose shell is then all there is).
     """
     if mode not in OBJECT_COLLISIONS:
-        raise ValueError(f"object collision must be one of {', '.join(OBJECT_COLLISIONS)}, got '{mode}'")
+        raise ValueError(f"parameter 'object_collision' must be one of {', '.join(OBJECT_COLLISIONS)}, got '{mode}'")
     if mode != 'auto':
         return mode == 'concave'
     mesh = trimesh.load(mesh_path, force='mesh')
@@ -52,13 +52,13 @@ class HandSimulation:
     def __init__(self, urdf_path, object_mesh, object_scale, object_position, object_orientation,
                  initial_positions, config=PhysicsConfig()):
         self.config = config
+        concave = object_collision_is_concave(object_mesh, config.object_collision)
         self._client = BulletClient(connection_mode=pybullet.DIRECT)
         client = self._client
         client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
                                          deterministicOverlappingPairs=1)
         client.setGravity(0.0, 0.0, config.gravity)
         self.hand = client.loadURDF(urdf_path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        concave = object_collision_is_concave(object_mesh, config.object_collision)
         shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=object_mesh, meshScale=[object_scale] * 3,
                                             flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH if concave else 0)
         if shape < 0:

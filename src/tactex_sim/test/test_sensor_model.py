@@ -63,27 +63,10 @@ def test_point_set_keeps_the_first_reading_per_voxel():
     np.testing.assert_allclose(n[0], [0, 0, 1])
 
 
-def test_estimated_normals_agree_with_the_simulator_on_a_real_contact():
+def test_estimated_normals_agree_with_the_simulator_on_a_real_contact(touch_box_top):
     """A fingertip pressed onto the box top: the sensor estimate and PyBullet's normal both point up (+z)."""
     from tactex_sim.hand_description import default_urdf_path
-    from tactex_sim.objects import resolve_object
-    from tactex_sim.simulation import HandSimulation
-    box = resolve_object('box')
-    top = box.position[2] + 0.025
-    # straight fingers hanging 4 mm above the top (wrist to fingertip surface: 0.192 m), lowered slowly
-    sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation,
-                         {'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02})
-    velocities = np.zeros(len(sim.joint_names))
-    velocities[sim.joint_names.index('arm_z')] = -0.02
-    contacts = []
-    for _ in range(100):
-        sim.command(velocities)
-        sim.step()
-        contacts = sim.sensor_contacts()
-        if contacts:
-            break
-    sim.close()
-    assert contacts, 'the hand never touched the box'
+    contacts, _ = touch_box_top()
     sensors = sensors_from_urdf(open(default_urdf_path()).read())
     touching = [r for r in read_sensors(sensors, contacts, 0.0, 0.0, np.random.default_rng(0)) if r.in_contact]
     assert touching and all(sensors[r.sensor_id].kind == 'sphere' for r in touching)  # fingertips first

@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
-from tactex_sim.simulation import HandSimulation, PhysicsConfig, object_collision_is_concave
+from tactex_sim.simulation import PhysicsConfig, object_collision_is_concave
 
 
 def test_auto_collision_takes_the_hull_of_a_convex_mesh_and_the_triangles_of_a_concave_one():
@@ -22,22 +21,8 @@ def test_an_unknown_collision_mode_is_named():
 
 
 @pytest.mark.parametrize('mode', ['auto', 'concave'])
-def test_fingertip_contacts_on_the_box_lie_on_its_top(mode):
+def test_fingertip_contacts_on_the_box_lie_on_its_top(mode, touch_box_top):
     """Bullet pads a hull by a collision margin; the simulator removes it, so contacts are on the surface."""
-    box = resolve_object('box')
-    top = box.position[2] + 0.025
-    sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation,
-                         {'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02}, PhysicsConfig(object_collision=mode))
-    velocities = np.zeros(len(sim.joint_names))
-    velocities[sim.joint_names.index('arm_z')] = -0.02
-    contacts = []
-    for _ in range(100):
-        sim.command(velocities)
-        sim.step()
-        contacts = sim.sensor_contacts()
-        if contacts:
-            break
-    sim.close()
-    assert contacts, 'the hand never touched the box'
+    contacts, top = touch_box_top(PhysicsConfig(object_collision=mode))
     heights = np.array([c['position_on_object'][2] for c in contacts])
     np.testing.assert_allclose(heights, top, atol=2e-4)
