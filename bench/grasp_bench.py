@@ -17,6 +17,7 @@ import trimesh
 
 from tactex_bringup.cli_grasp import lift_test
 from tactex_grasp.affordances import plan_grasps
+from tactex_grasp.execution import TrialConfig
 from tactex_grasp.hand_model import PinchModel, default_parameters
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
@@ -64,14 +65,16 @@ def main():
     plan_grasps(np.random.default_rng(0).normal(size=(50, 3)) * 0.05, np.tile([0, 0, 1.0], (50, 1)), params)
     load_before = os.getloadavg()[0]
     times, cpu = compute_times(params)
-    lifts = []
+    lifts, point_lifts = [], []
     for bag in args.bags:
-        report = lift_test(bag, args.trials, seed=0, planner=(pinch, params))
-        lifts.append({k: report[k] for k in ('bag', 'object', 'seed', 'contacts', 'faces', 'affordances',
-                                             'plan_time_s', 'trials', 'top1_success_rate', 'top3_success_rate')}
-                     | {'results': report['results']})
-        print(f"{bag}: {report['affordances']} affordances, top1 {report['top1_success_rate']:.2f}, "
-              f"top3 {report['top3_success_rate']:.2f}", flush=True)
+        for rows, config, label in ((lifts, TrialConfig(), 'soft'),
+                                    (point_lifts, TrialConfig(torsional_friction=0.0), 'point contacts')):
+            report = lift_test(bag, args.trials, seed=0, planner=(pinch, params), config=config)
+            rows.append({k: report[k] for k in ('bag', 'object', 'seed', 'contacts', 'faces', 'affordances',
+                                                'plan_time_s', 'trials', 'top1_success_rate', 'top3_success_rate')}
+                        | {'results': report['results']})
+            print(f"{bag} ({label}): {report['affordances']} affordances, top1 {report['top1_success_rate']:.2f}, "
+                  f"top3 {report['top3_success_rate']:.2f}", flush=True)
     total = sum(r['trials'] for r in lifts)
     summary = {
         'compute_time_s': times,
@@ -84,6 +87,13 @@ def main():
         'top3_success_rate': sum(r['top3_success_rate'] * r['trials'] for r in lifts) / total,
         'per_object': {},
         'bags': lifts,
+        'torsional_friction_m': TrialConfig().torsional_friction,
+        'top1_swing_deg_median': swing_median(lifts),
+        'point_contacts': {
+            'top1_success_rate': sum(r['top1_success_rate'] * r['trials'] for r in point_lifts) / total,
+            'top3_success_rate': sum(r['top3_success_rate'] * r['trials'] for r in point_lifts) / total,
+            'top1_swing_deg_median': swing_median(point_lifts),
+            'per_object': per_object(point_lifts), 'bags': point_lifts},
         'parameters': {k: v for k, v in vars(params).items()},
     }
     summary['per_object'] = per_object(lifts)
@@ -106,6 +116,13 @@ def per_object(lifts):
             'top1_success_rate': sum(r['top1_success_rate'] * r['trials'] for r in rows) / n,
             'top3_success_rate': sum(r['top3_success_rate'] * r['trials'] for r in rows) / n}
     return table
+
+
+def swing_median(lifts):
+    """Median rotation of the object in the hand over the top-1 grasps that lifted it [deg]."""
+    swings = [o['ranks'][0]['swing_deg'] for r in lifts for o in r['results']
+              if o['ranks'] and o['ranks'][0]['success']]
+    return float(np.median(swings)) if swings else None
 
 
 def _held(outcome):
@@ -138,6 +155,14 @@ def write_markdown(path, summary):
     for name, r in summary['per_object'].items():
         lines.append(f"| {name} | {r['bags']} | {r['with_affordances']} | {r['trials']} | "
                      f"{r['top1_success_rate']:.2f} | {r['top3_success_rate']:.2f} |")
+    point = summary['point_contacts']
+    lines += ['', f"Contact model: soft fingers (torsional friction {summary['torsional_friction_m'] * 1e3:.1f} mm "
+              'x normal force x friction about each contact normal). Ablation, same bags and trials, point '
+              f"contacts (0): top-1 {point['top1_success_rate']:.2f}, top-3 {point['top3_success_rate']:.2f} ("
+              + ', '.join(f"{n} {r['top1_success_rate']:.2f}" for n, r in point['per_object'].items()) + '). '
+              'Median rotation of the object in the hand over the lifted top-1 grasps: '
+              f"{_fmt_deg(summary['top1_swing_deg_median'])} soft, {_fmt_deg(point['top1_swing_deg_median'])} "
+              'point contacts.']
     resting = [o for r in summary['bags'] for o in r['results'] if not _held(o)]
     lines += ['', f"Overall: {summary['trials']} trials, top-1 {summary['top1_success_rate']:.2f}, "
               f"top-3 {summary['top3_success_rate']:.2f}.", '',
@@ -147,6 +172,10 @@ def write_markdown(path, summary):
               f"{len(resting)} trials whose object rests in its explored pose: top-1 "
               f"{np.mean([bool(o['ranks']) and o['ranks'][0]['success'] for o in resting]):.2f}.", '']
     path.write_text('\n'.join(lines))
+
+
+def _fmt_deg(value):
+    return 'n/a' if value is None else f'{value:.0f} deg'
 
 
 def plot(path, summary):
@@ -165,8 +194,10 @@ def plot(path, summary):
     left.legend()
     names = list(summary['per_object'])
     x = np.arange(len(names))
-    right.bar(x - 0.2, [summary['per_object'][n]['top1_success_rate'] for n in names], 0.4, label='top-1')
-    right.bar(x + 0.2, [summary['per_object'][n]['top3_success_rate'] for n in names], 0.4, label='top-3')
+    point = summary['point_contacts']['per_object']
+    right.bar(x - 0.27, [summary['per_object'][n]['top1_success_rate'] for n in names], 0.27, label='top-1')
+    right.bar(x, [summary['per_object'][n]['top3_success_rate'] for n in names], 0.27, label='top-3')
+    right.bar(x + 0.27, [point[n]['top1_success_rate'] for n in names], 0.27, label='top-1, point contacts')
     right.set_xticks(x, names)
     right.set_ylim(0, 1)
     right.set_ylabel('lift success')

@@ -50,6 +50,9 @@ def register(subparsers):
     test.add_argument('--seed', type=int, default=0, help='seed of the pose perturbations')
     test.add_argument('--friction', type=float, default=1.0, help='friction coefficient of object and hand')
     test.add_argument('--mass', type=float, default=0.15, help='object mass [kg]')
+    test.add_argument('--torsional-friction', type=float, default=0.003,
+                      help='soft-finger contact: torque resisted about a contact normal per newton of normal '
+                           'force and unit friction [m]; 0 = point contacts')
     test.add_argument('--json', help='write trials, top1_success_rate, top3_success_rate and details here')
     test.add_argument('--no-fixture', action='store_true',
                       help='an object explored in a pose it cannot rest in on the table tips over and the '
@@ -235,7 +238,7 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
             outcome = run_trial(urdf, pinch, scene, (affordance.grasp_point_a, affordance.grasp_point_b,
                                                      affordance.approach), config or TrialConfig(), offset, points)
             ranks.append({'success': outcome.success, 'lifted': round(outcome.lifted, 4), 'reason': outcome.reason,
-                          'held': outcome.held})
+                          'held': outcome.held, 'swing_deg': round(math.degrees(outcome.swing), 1)})
             if outcome.success:
                 break
         outcomes.append({'offset': offset, 'ranks': ranks})
@@ -255,9 +258,14 @@ def grasp_test_command(args, console):
     if not (math.isfinite(args.friction) and args.friction > 0 and math.isfinite(args.mass) and args.mass > 0):
         console.print('tactex grasp-test: --friction and --mass must be positive numbers', style='red')
         return EXIT_USAGE
+    if not (math.isfinite(args.torsional_friction) and args.torsional_friction >= 0):
+        console.print(f'tactex grasp-test: --torsional-friction must be a length >= 0 [m], got '
+                      f'{args.torsional_friction}', style='red')
+        return EXIT_USAGE
     try:
         report = lift_test(args.bag, args.trials, args.seed, TrialConfig(
-            object_mass=args.mass, friction=args.friction, hold_unrestable=not args.no_fixture))
+            object_mass=args.mass, friction=args.friction, torsional_friction=args.torsional_friction,
+            hold_unrestable=not args.no_fixture))
     except InputError as error:
         console.print(f'tactex grasp-test: {error}', style='red', highlight=False)
         return EXIT_USAGE

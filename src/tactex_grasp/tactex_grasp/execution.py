@@ -1,7 +1,8 @@
 """Grasp execution and verification in its own PyBullet world (pure: no ROS).
 
 The explored object becomes a dynamic body (V-HACD convex decomposition, a mass, a friction coefficient)
-resting on a table (an object explored in a pose it cannot rest in is held there by a fixture until the hand
+touched by soft fingers (each contact also resists torsion about its normal, ``torsional_friction``) resting
+on a table (an object explored in a pose it cannot rest in is held there by a fixture until the hand
 has closed). The hand realises an affordance as a pinch: thumb tip on grasp point a, index and middle
 tips on grasp point b. The wrist pose aligns the hand's pinch axis with the grasp axis and its palm-first
 approach with the affordance's approach direction. The way in is searched on the explored points (never the
@@ -25,6 +26,7 @@ from scipy.spatial.transform import Rotation
 import trimesh
 
 from tactex_common.stdio import quiet_c_output
+from tactex_grasp.hand_model import PALM
 
 with quiet_c_output():   # pybullet prints its build time on import
     import pybullet
@@ -40,6 +42,11 @@ class TrialConfig:
 
     object_mass: float = 0.15              # [kg]
     friction: float = 1.0                  # lateral friction of object, fingers and table
+    # Soft-finger contact: the torque a finger contact resists about its normal is this length times the
+    # normal force times the object's friction (Bullet's spinning friction). A point contact (0) leaves a pinch
+    # a free hinge about its axis, which an object gripped off its centre of mass swings about during the lift.
+    # (3 pi / 16) a for a Hertzian patch of radius a, 3 mm for a ~5 mm patch of an elastomer fingertip pad.
+    torsional_friction: float = 0.003      # [m]
     time_step: float = 1.0 / 240.0         # [s]
     solver_iterations: int = 50
     clearance: float = 0.012               # pinch opened this much wider than the grasp on each side [m]
@@ -87,6 +94,7 @@ class TrialResult:
     in_hand: bool              # the object touches the hand at the end
     reason: str
     held: bool = False         # held in its explored pose by the fixture until the hand closed
+    swing: float = 0.0         # the object's rotation relative to the palm from the closed grip to the end [rad]
 
 
 def convex_decomposition(mesh_path, resolution=200000, cache_dir=None):
@@ -151,12 +159,15 @@ class GraspTrial:
         self.joints, self._efforts, self._pinch_links = {}, {}, set()
         for index in range(client.getNumJoints(self.hand)):
             info = client.getJointInfo(self.hand, index)
-            client.changeDynamics(self.hand, index, lateralFriction=config.friction)
+            client.changeDynamics(self.hand, index, lateralFriction=config.friction,
+                                  spinningFriction=config.torsional_friction)
             if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
                 self.joints[info[1].decode()] = index
                 self._efforts[info[1].decode()] = info[10]
             # The pinching fingers' outer phalanges may touch during the approach; anything else stops it.
             link = info[12].decode()
+            if link == PALM:
+                self._palm = index
             if link.startswith(_PINCH_FINGERS) and link.endswith(('_distal', '_tip_sensor', '_middle')):
                 self._pinch_links.add(index)
         for body in (self.object, self.table):
@@ -280,6 +291,7 @@ class GraspTrial:
             cfg.grip_effort_scale)
         if fixture is not None:
             self._client.removeConstraint(fixture)
+        gripped = self._object_in_palm()
         lifted_position = position + np.array([0.0, 0.0, cfg.lift_height])
         # A cosine speed profile: no velocity step at either end of the lift to jerk the object out of the grip.
         self._run(cfg.lift_time, lambda f: {**arm_at(0.5 - 0.5 * np.cos(np.pi * f), position, lifted_position),
@@ -287,12 +299,19 @@ class GraspTrial:
         self._run(cfg.hold_time, lambda f: {**arm_at(1.0, position, lifted_position), **closed_posture},
                   cfg.grip_effort_scale)
         lifted = float(self.object_position()[2] - rest[2])
+        swing = float((self._object_in_palm() * gripped.inv()).magnitude())
         in_hand = bool(self._client.getContactPoints(self.hand, self.object))
         success = lifted >= cfg.success_fraction * cfg.lift_height and in_hand
         reason = 'lifted and held' if success else ('dropped' if not in_hand else f'lifted only {lifted:.3f} m')
         if fixture is not None:
             reason += f' (tips over by {np.degrees(tilt):.0f} deg on the table: held in a fixture until closed)'
-        return TrialResult(success, lifted, in_hand, reason, held=fixture is not None)
+        return TrialResult(success, lifted, in_hand, reason, held=fixture is not None, swing=swing)
+
+    def _object_in_palm(self):
+        """The object's orientation in the palm frame (a Rotation)."""
+        palm = self._client.getLinkState(self.hand, self._palm)[5]
+        return Rotation.from_quat(palm).inv() * Rotation.from_quat(
+            self._client.getBasePositionAndOrientation(self.object)[1])
 
     def _hold(self, position, orientation):
         """Put the object back at ``position``/``orientation`` at rest and fix it there; return the constraint."""

@@ -30,6 +30,13 @@ def test_missing_bag_is_one_line_and_exit_2(tmp_path, capsys):
     assert len(lines) == 2 and str(tmp_path) in lines[0] and str(tmp_path) in lines[1]
 
 
+def test_a_negative_torsional_friction_is_named_and_exit_2(tmp_path, capsys):
+    console = Console(file=None, width=200)
+    args = _parse(['grasp-test', str(tmp_path), '--torsional-friction', '-0.001'])
+    assert cli_grasp.grasp_test_command(args, console) == 2
+    assert '--torsional-friction' in capsys.readouterr().out
+
+
 def test_perturbations_start_at_the_explored_pose_and_stay_small():
     offsets = cli_grasp.perturbations(6, seed=3)
     assert offsets[0] == (0.0, 0.0, 0.0) and len(offsets) == 6

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+import trimesh
 
 from tactex_grasp.execution import TrialConfig, run_trial, wrist_pose
 from tactex_sim.hand_description import default_urdf_path
@@ -50,3 +51,18 @@ def test_an_object_that_cannot_rest_in_its_explored_pose_is_held_there_then_rele
     result = _tilted_box_trial(pinch, TrialConfig())
     assert result.held and 'fixture' in result.reason
     assert result.lifted > 0.05, result.reason  # it rose with the hand: the fixture let it go
+
+
+def test_soft_finger_contacts_keep_an_off_centre_pinch_from_swinging_about_its_axis(pinch):
+    """The box pinched across its y faces 4 cm off its centre of mass: point contacts make the pinch a hinge."""
+    scene = resolve_object('box')
+    points = trimesh.sample.sample_surface(scene.world_mesh(), 3000, seed=1)[0]   # stands in for explored points
+    a, b = np.array([0.04, 0.035, 0.25]), np.array([0.04, -0.035, 0.25])
+    results = {torsion: run_trial(default_urdf_path(), pinch, (scene.mesh_path, scene.scale, scene.position,
+                                                               scene.orientation),
+                                  (a, b, np.array([0.0, 0.0, -1.0])), TrialConfig(torsional_friction=torsion),
+                                  points=points)
+               for torsion in (0.0, 0.003)}
+    soft, point = results[0.003], results[0.0]
+    assert soft.success, soft.reason
+    assert soft.swing < 0.5 * point.swing, (np.degrees(soft.swing), np.degrees(point.swing))
