@@ -5,7 +5,8 @@ import sys
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
 # How often an idle node looks at its stop flag [s]: the latency of a stop by SIGINT/SIGTERM.
@@ -23,6 +24,10 @@ def run_node(node_class, args=None):
     A node that cannot start (bad parameter, missing file) raises ``ValueError`` or ``FileNotFoundError``
     from its constructor; that is reported in one line and the process exits with status 2, as is a
     parameter file rcl cannot parse.
+
+    The executor is rclpy's events executor (C++ dispatch): in a 30 s exploration it cut the recorder's CPU
+    time from 4 s to 1 s and the VMC and tactile nodes' by half, which the pipelined lockstep turns into speed
+    on 2 cores.
     """
     stop_requested = []
     try:
@@ -35,7 +40,7 @@ def run_node(node_class, args=None):
     node = None
     try:
         node = node_class()
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor()
         executor.add_node(node)
         while not stop_requested and rclpy.ok():
             executor.spin_once(timeout_sec=_STOP_POLL_PERIOD)

@@ -10,7 +10,6 @@ from dataclasses import fields
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
-from rclpy.task import Future
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -73,7 +72,14 @@ def declare_dataclass(node, cls, descriptions, prefix=''):
 
 
 class FieldNode(Node):
-    """Serves Explore and closes the loop rcp_states + contacts -> rcp_targets."""
+    """Serves Explore and closes the loop rcp_states + contacts -> rcp_targets.
+
+    An accepted Explore goal starts its run at once (``_on_accepted``); the lockstep callbacks advance it and,
+    when it ends, hand the goal its terminal state and result and only then let it execute (``_deliver``). The
+    goal therefore reports ACCEPTED while it runs (its feedback streams meanwhile) and EXECUTING only on the
+    way to its terminal state. An execute callback that waited for the run instead (``await`` on a future)
+    would be resumed by the events executor at every spin: a busy loop that took this node a whole core.
+    """
 
     def __init__(self):
         super().__init__('field', start_parameter_services=False)
@@ -112,14 +118,15 @@ class FieldNode(Node):
         self._contacts = {}
         self._run = None
         self._goal = None
-        self._done = None
+        self._outcomes = {}    # goal id -> (terminal state method name, Explore.Result) of a finished run
         self._targets_pub = self.create_publisher(RcpTargetArray, 'rcp_targets', LOCKSTEP)
         self._status_pub = self.create_publisher(ExplorationStatus, 'exploration_status', LOCKSTEP)
         self._markers_pub = self.create_publisher(MarkerArray, 'field_markers', LOCKSTEP)
         self.create_subscription(RcpStateArray, 'rcp_states', self._on_states, LOCKSTEP)
         self.create_subscription(TactileContactArray, 'contacts', self._on_contacts, LOCKSTEP)
-        self._server = ActionServer(self, Explore, 'explore', execute_callback=self._execute,
+        self._server = ActionServer(self, Explore, 'explore', execute_callback=self._deliver,
                                     goal_callback=lambda _: GoalResponse.ACCEPT,
+                                    handle_accepted_callback=self._on_accepted,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT)
 
     # ---- lockstep inputs -------------------------------------------------------------------------------
@@ -196,7 +203,8 @@ class FieldNode(Node):
         return True
 
     # ---- action ------------------------------------------------------------------------------------------
-    async def _execute(self, goal_handle):
+    def _on_accepted(self, goal_handle):
+        """Start the goal's run, or end the goal at once with the reason it cannot run."""
         goal = goal_handle.request
         pose = goal.object_pose_estimate
         center, size = xyz(pose.position), xyz(goal.object_size_estimate)
@@ -209,16 +217,26 @@ class FieldNode(Node):
             error = self._grid_size_error(size)
         if error:
             self.get_logger().warn(f'rejecting Explore goal: {error}')
-            goal_handle.abort()
-            return Explore.Result(success=False, message=error)
+            self._end_goal(goal_handle, 'abort', Explore.Result(success=False, message=error))
+            return
         estimate = ObjectEstimate(center, orientation, size)
         self._run = Exploration(estimate, round(goal.sim_time_budget * 1e9), goal.seed, strategy, self._config,
                                 self._exploration, self._noise, self._reconfiguration)
-        self._goal, self._done = goal_handle, Future()
+        self._goal = goal_handle
         self.get_logger().info(f'exploring for {goal.sim_time_budget:.1f} s sim time with {strategy}, seed '
                                f'{goal.seed}: {len(self._run.field.attractive)} attractive sources')
         self._advance()
-        return await self._done
+
+    def _end_goal(self, goal_handle, terminal, result):
+        """Let a goal whose run is over execute: ``_deliver`` then gives it ``terminal`` and ``result``."""
+        self._outcomes[bytes(goal_handle.goal_id.uuid)] = terminal, result
+        goal_handle.execute()
+
+    def _deliver(self, goal_handle):
+        """Execute callback: put the goal into its terminal state and return its result."""
+        terminal, result = self._outcomes.pop(bytes(goal_handle.goal_id.uuid))
+        getattr(goal_handle, terminal)()
+        return result
 
     def _grid_size_error(self, size):
         cells = np.prod(np.floor((size + 2 * self._config.grid_margin) / self._config.grid_spacing) + 1)
@@ -238,18 +256,13 @@ class FieldNode(Node):
             large_reconfigurations=len(run.observer.large_times),
             small_reconfiguration_times=run.observer.small_times, large_reconfiguration_times=run.observer.large_times,
             coverage_estimate=run.coverage)
-        if reason == 'canceled':
-            goal_handle.canceled()
-        elif result.success:
-            goal_handle.succeed()
-        else:
-            goal_handle.abort()
         self.get_logger().info(f'exploration finished ({reason}) after {result.sim_time:.2f} s sim time, '
                                f'{result.steps} steps, {result.repulsive_sources} repulsive sources, '
                                f'{result.small_reconfigurations} small / {result.large_reconfigurations} large '
                                'reconfigurations')
         self._run = None
-        self._done.set_result(result)
+        self._end_goal(goal_handle, 'canceled' if reason == 'canceled' else 'succeed' if result.success else 'abort',
+                       result)
         return False
 
     # ---- output ------------------------------------------------------------------------------------------
