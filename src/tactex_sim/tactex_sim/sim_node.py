@@ -1,8 +1,9 @@
 """ROS 2 shell of the PyBullet simulation: publishes /clock, joint_states and raw_contacts, applies joint_commands.
 
-Lockstep: the world advances from step k to k+1 only when a joint_commands message stamped with step k's
-time has arrived. A command that does not come within ``command_timeout`` of wall time is reported; the
-step is never skipped.
+Lockstep: the world advances only when a joint_commands message stamped with the last published step's time
+has arrived (``simulation.Lockstep``; ``pipelined`` lets the world run one step ahead so that its physics step
+overlaps the graph's computation). A command that does not come within ``command_timeout`` of wall time is
+reported; the step is never skipped.
 """
 
 import time
@@ -21,7 +22,7 @@ from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import RawContact, RawContactArray
-from tactex_sim.simulation import HandSimulation, PhysicsConfig
+from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig
 
 
 def raw_contact_msg(contact):
@@ -66,6 +67,9 @@ class SimNode(Node):
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)
         self._realtime = declare(self, 'realtime', False, 'Pace the simulation to the wall clock.')
+        pipelined = declare(self, 'pipelined', True,
+                            'Step the world under command k while the graph computes command k+1 (a one-control-'
+                            'period actuation delay; the physics overlaps the graph) instead of strictly in turn.')
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
 
         if not urdf_path:
@@ -96,7 +100,8 @@ class SimNode(Node):
         self.create_timer(0.25, self._check_timeout, clock=wall)
         self._last_progress = time.monotonic()
         self._wall_start = None
-        self._publish_state()
+        self._lockstep = Lockstep(self._sim, pipelined)
+        self._lockstep.begin(self._publish_state)
         self.get_logger().info(f'simulating {len(self._sim.joint_names)} joints, {len(self._sim.sensor_links)} '
                                f'sensors, control period {self._control_period_ns / 1e9:.3f} s; waiting for step 0 commands')
 
@@ -131,9 +136,11 @@ class SimNode(Node):
             return
         velocities = np.zeros(len(self._sim.joint_names))
         velocities[[self._joint_index[n] for n in msg.name]] = msg.velocity
-        self._sim.command(velocities)
-        self._sim.step()
         self._step += 1
+        self._lockstep.answer(velocities, self._paced_publish_state)
+        self._last_progress = time.monotonic()
+
+    def _paced_publish_state(self):
         if self._realtime:
             if self._wall_start is None:
                 self._wall_start = time.monotonic() - self._step * self._control_period_ns / 1e9
@@ -141,7 +148,6 @@ class SimNode(Node):
             if delay > 0:
                 time.sleep(delay)
         self._publish_state()
-        self._last_progress = time.monotonic()
 
     def _check_timeout(self):
         waited = time.monotonic() - self._last_progress

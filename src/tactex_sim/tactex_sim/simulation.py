@@ -142,3 +142,37 @@ class HandSimulation:
     def close(self):
         """Disconnect the physics client."""
         self._client.disconnect()
+
+
+class Lockstep:
+    """The order of stepping and publishing: the world moves only when the command for its last published
+    state has arrived, so the same commands always give the same run.
+
+    Strict (``pipelined=False``): command k is applied to state k, the world steps, state k+1 is published;
+    the graph's computation and the physics step take turns. Pipelined: the world runs one control step ahead:
+    when command k arrives, state k+1 (stepped under command k-1 while the graph computed command k) is
+    published at once and the world then steps under command k while the graph computes command k+1 from
+    state k+1. The physics step and the graph's computation overlap (on 2 cores the real-time factor rises from
+    about 3 to about 5), at the price of a one-control-period actuation delay, as on a real robot.
+    """
+
+    def __init__(self, simulation, pipelined):
+        self.simulation = simulation
+        self.pipelined = pipelined
+
+    def begin(self, publish):
+        """Publish state 0 (``publish()``); a pipelined world then steps ahead under the zero command."""
+        publish()
+        if self.pipelined:
+            self.simulation.step()
+
+    def answer(self, velocities, publish):
+        """Apply the command answering the last published state and publish the next state (``publish()``)."""
+        if self.pipelined:
+            publish()
+            self.simulation.command(velocities)
+            self.simulation.step()
+        else:
+            self.simulation.command(velocities)
+            self.simulation.step()
+            publish()

@@ -1,10 +1,12 @@
-"""The simulator's choice of object collision shape, and that contacts lie on the object's true surface."""
+"""The simulator's choice of object collision shape, that contacts lie on the object's true surface, and the
+lockstep order of stepping and publishing."""
 
 import numpy as np
 import pytest
 
 from tactex_sim.objects import resolve_object
-from tactex_sim.simulation import PhysicsConfig, object_collision_is_concave
+from tactex_sim.hand_description import default_urdf_path
+from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig, object_collision_is_concave
 
 
 def test_auto_collision_takes_the_hull_of_a_convex_mesh_and_the_triangles_of_a_concave_one():
@@ -26,3 +28,24 @@ def test_fingertip_contacts_on_the_box_lie_on_its_top(mode, touch_box_top):
     contacts, top = touch_box_top(PhysicsConfig(object_collision=mode))
     heights = np.array([c['position_on_object'][2] for c in contacts])
     np.testing.assert_allclose(heights, top, atol=2e-4)
+
+
+@pytest.mark.parametrize('pipelined', [False, True])
+def test_a_command_shows_in_the_next_published_state_or_one_step_later_when_pipelined(pipelined):
+    """The wrist is commanded to rise at step 0 only; which published states show it rising."""
+    box = resolve_object('box')
+    sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation,
+                         {'arm_z': 0.5}, PhysicsConfig(gravity=0.0))
+    arm_z = sim.joint_names.index('arm_z')
+    published = []
+    lockstep = Lockstep(sim, pipelined)
+    try:
+        lockstep.begin(lambda: published.append(sim.joint_state()[0][arm_z]))
+        rise = np.zeros(len(sim.joint_names))
+        rise[arm_z] = 0.1
+        for velocities in (rise, np.zeros_like(rise), np.zeros_like(rise)):
+            lockstep.answer(velocities, lambda: published.append(sim.joint_state()[0][arm_z]))
+    finally:
+        sim.close()
+    moved = np.diff(published) > 1e-3     # between consecutive published states
+    assert moved.tolist() == ([False, True, False] if pipelined else [True, False, False])
