@@ -10,7 +10,8 @@
     object_friction: 0.5
     object_collision: auto    # 'auto': the exact convex hull for a convex mesh, else the concave triangle mesh
     command_timeout: 2.0      # wall seconds before a missing command is reported
-    pipelined: true           # step under command k while the graph computes k+1 (40 ms actuation delay)
+    pipelined: false          # true: step under command k while the graph computes k+1 (RTF x1.8, but a
+                              # 40 ms actuation delay that costs the field coverage; README, Lockstep)
     world_frame: world
 
 /**/tactile:

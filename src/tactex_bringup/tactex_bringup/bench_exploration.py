@@ -5,11 +5,14 @@ computed afterwards from each bag's final oriented point set (per-point stamps g
 coverage@5mm against sim time, density homogeneity (coefficient of variation of nearest-neighbour
 distances), reconfiguration counts, real-time factor, and the efficiency T_min / T_95 with
 T_min = surface area / (5 fingertips × v_max × 2 × 5 mm) the ideal sweep time and T_95 the sim time to 95 %
-coverage@5mm. Results: ``exploration.json``, ``exploration.md`` and PNG plots in the output directory.
+coverage@5mm. Then one dpf+refine run alone on the machine, strictly in turn with the graph (the default) and
+pipelined, gives the real-time factor the graph reaches unshared.
+Results: ``exploration.json``, ``exploration.md`` and PNG plots in the output directory.
 """
 
 from concurrent.futures import ThreadPoolExecutor
 import json
+import os
 from pathlib import Path
 import shutil
 import subprocess
@@ -44,14 +47,15 @@ def final_point_set(bag):
     return points, stamps - exploration_start(bag)
 
 
-def run_one(object_name, strategy, seed, sim_time, runs_dir):
-    """One exploration; returns its summary dict (or an error entry)."""
-    bag = runs_dir / f'{object_name}-{strategy}-seed{seed}'
+def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag=''):
+    """One exploration (node parameters from ``params_file``, default config); returns its summary dict (or an
+    error entry)."""
+    bag = runs_dir / f'{object_name}-{strategy}-seed{seed}{tag}'
     shutil.rmtree(bag, ignore_errors=True)
-    summary_path = runs_dir / f'{object_name}-{strategy}-seed{seed}.json'
+    summary_path = runs_dir / f'{object_name}-{strategy}-seed{seed}{tag}.json'
     command = [sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', object_name, '--strategy',
                strategy, '--seed', str(seed), '--sim-time', str(sim_time), '--bag', str(bag), '--summary',
-               str(summary_path), '--no-progress']
+               str(summary_path), '--no-progress'] + (['--params-file', str(params_file)] if params_file else [])
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         return {'object': object_name, 'strategy': strategy, 'seed': seed, 'error': result.stderr.strip()[-500:]}
@@ -113,9 +117,11 @@ def aggregate(runs, strategies, objects):
     return table, ratios
 
 
-def write_markdown(path, table, ratios, sim_time, seeds):
-    """The result table as markdown."""
+def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo):
+    """The result table as markdown; ``solo`` = (object, seed, {'pipelined': RTF, 'strict': RTF}) of the runs
+    alone on the machine."""
     lines = [f'# Exploration benchmark ({sim_time:g} s sim, seeds {", ".join(map(str, seeds))}; medians)', '',
+             f'RTF: real-time factor with {jobs} explorations at once on {os.cpu_count()} cores.', '',
              '| object / strategy | runs | cov@5mm | cov@10mm | cov@5mm 60 s | density CV | small / large reconf. '
              '| RTF | contacts | T_min [s] | T_95 [s] | T_min/T_95 |', '|' + '---|' * 12]
     for key, row in table.items():
@@ -127,6 +133,10 @@ def write_markdown(path, table, ratios, sim_time, seeds):
                      f"{fmt(row['real_time_factor'], 2)} | {fmt(row['contacts'], 0)} | {fmt(row['t_min_s'], 1)} | "
                      f"{'not reached' if row['t_95_s'] is None else fmt(row['t_95_s'], 1)} | {fmt(row['efficiency'])} |")
     lines += ['', '## Ratios', ''] + [f'- {k}: {v:.3f}' for k, v in ratios.items()]
+    obj, seed, factors = solo
+    lines += ['', f'## Real-time factor of one run alone ({obj}, dpf+refine, seed {seed}, 60 s)', '',
+              f"- strict lockstep (the default): {factors['strict']}",
+              f"- pipelined lockstep (sim parameter pipelined: true): {factors['pipelined']}"]
     Path(path).write_text('\n'.join(lines) + '\n')
 
 
@@ -161,12 +171,30 @@ def plot(out_dir, runs, table, strategies, objects, times):
         plt.close(figure)
 
 
-def configured_max_speed():
-    """The field's max_speed from the default parameter file (the v_max of T_min)."""
+def _default_params():
     import yaml
     from tactex_bringup.orchestrator import default_params_file
-    params = yaml.safe_load(default_params_file().read_text())['/**/field']['ros__parameters']
-    return float(params['max_speed'])
+    return yaml.safe_load(default_params_file().read_text())
+
+
+def configured_max_speed():
+    """The field's max_speed from the default parameter file (the v_max of T_min)."""
+    return float(_default_params()['/**/field']['ros__parameters']['max_speed'])
+
+
+def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0):
+    """{'strict': RTF, 'pipelined': RTF} of one dpf+refine exploration alone on the machine, with the default
+    strict lockstep and with the pipelined one (sim parameter pipelined: true)."""
+    import yaml
+    params = _default_params()
+    params['/**/sim']['ros__parameters']['pipelined'] = True
+    pipelined_file = runs_dir / 'pipelined-lockstep.yaml'
+    pipelined_file.write_text(yaml.safe_dump(params))
+    factors = {}
+    for label, params_file in (('strict', None), ('pipelined', pipelined_file)):
+        summary = run_one(object_name, 'dpf+refine', seed, sim_time, runs_dir, params_file, tag=f'-solo-{label}')
+        factors[label] = summary.get('real_time_factor')
+    return factors
 
 
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
@@ -190,9 +218,14 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
             log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: coverage@5mm "
                 f"{summary['coverage_5mm']:.3f}, RTF {summary['real_time_factor']}")
     table, ratios = aggregate(runs, strategies, objects)
+    solo = solo_real_time_factors(runs_dir, objects[0], seeds[0])
+    log(f'{objects[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}')
+    if solo['pipelined'] and solo['strict']:
+        ratios['real-time factor alone, pipelined / strict lockstep'] = solo['pipelined'] / solo['strict']
     (out_dir / 'exploration.json').write_text(json.dumps(
         {'sim_time_s': sim_time, 'seeds': list(seeds), 'jobs': jobs, 'times_s': times.tolist(), 'runs': runs,
-         'medians': table, 'ratios': ratios}, indent=1))
-    write_markdown(out_dir / 'exploration.md', table, ratios, sim_time, seeds)
+         'medians': table, 'ratios': ratios, 'solo_real_time_factor': solo}, indent=1))
+    write_markdown(out_dir / 'exploration.md', table, ratios, sim_time, seeds, jobs,
+                   (objects[0], seeds[0], solo))
     plot(out_dir, runs, table, strategies, objects, times)
     return table, ratios

@@ -26,8 +26,7 @@ def run_node(node_class, args=None):
     parameter file rcl cannot parse.
 
     The executor is rclpy's events executor (C++ dispatch): in a 30 s exploration it cut the recorder's CPU
-    time from 4 s to 1 s and the VMC and tactile nodes' by half, which the pipelined lockstep turns into speed
-    on 2 cores.
+    time from 4 s to 1 s and the VMC and tactile nodes' by half: CPU left to the lockstep chain on 2 cores.
     """
     stop_requested = []
     try:
