@@ -1,9 +1,9 @@
 """Grasp execution and verification in its own PyBullet world (pure: no ROS).
 
 The explored object becomes a dynamic body (V-HACD convex decomposition, a mass, a friction coefficient)
-touched by soft fingers (each contact also resists torsion about its normal, ``torsional_friction``) resting
-on a table (an object explored in a pose it cannot rest in is held there by a fixture until the hand
-has closed). The hand realises an affordance as a pinch: thumb tip on grasp point a, index and middle
+resting on a table (an object explored in a pose it cannot rest in is held there by a fixture until the hand
+has closed); the fingers are soft (each contact also resists torsion about its normal, ``torsional_friction``).
+The hand realises an affordance as a pinch: thumb tip on grasp point a, index and middle
 tips on grasp point b. The wrist pose aligns the hand's pinch axis with the grasp axis and its palm-first
 approach with the affordance's approach direction. The way in is searched on the explored points (never the
 mesh): the grasp points move up the faces and the approach turns about the grasp axis until the opened hand,
