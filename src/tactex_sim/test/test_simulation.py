@@ -38,13 +38,17 @@ def test_a_command_shows_in_the_next_published_state_or_one_step_later_when_pipe
                          {'arm_z': 0.5}, PhysicsConfig(gravity=0.0))
     arm_z = sim.joint_names.index('arm_z')
     published = []
+
+    def publish():
+        published.append(sim.joint_state()[0][arm_z])
+
     lockstep = Lockstep(sim, pipelined)
     try:
-        lockstep.begin(lambda: published.append(sim.joint_state()[0][arm_z]))
+        lockstep.begin(publish)
         rise = np.zeros(len(sim.joint_names))
         rise[arm_z] = 0.1
         for velocities in (rise, np.zeros_like(rise), np.zeros_like(rise)):
-            lockstep.answer(velocities, lambda: published.append(sim.joint_state()[0][arm_z]))
+            lockstep.answer(velocities, publish)
     finally:
         sim.close()
     moved = np.diff(published) > 1e-3     # between consecutive published states
