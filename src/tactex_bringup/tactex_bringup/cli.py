@@ -46,6 +46,9 @@ def build_parser():
     explore.add_argument('--seed', type=_seed, default=1)
     explore.add_argument('--strategy', default='dpf+refine', choices=('dpf', 'dpf+refine', 'random'),
                          help='exploration strategy (default dpf+refine)')
+    explore.add_argument('--viewpoints', type=int, choices=range(1, 5), default=4, metavar='{1..4}',
+                         help='start configurations around the object that large reconfigurations of dpf+refine '
+                              'cycle through (default 4; 1: always back to the start, as in the paper)')
     explore.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
     explore.add_argument('--summary', help='also write the summary JSON here')
     explore.add_argument('--realtime', action='store_true', help='pace the simulation to the wall clock')
@@ -100,7 +103,7 @@ def _explore(args, console):
 
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
                              bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
-                             namespace=args.namespace, params_file=args.params_file,
+                             viewpoints=args.viewpoints, namespace=args.namespace, params_file=args.params_file,
                              discovery_range=args.discovery.upper(), foxglove_port=args.foxglove)
     progress = Progress(TextColumn('[bold]exploring'), BarColumn(), TextColumn('{task.fields[status]}'),
                         TimeElapsedColumn(), console=console, transient=True, disable=args.no_progress)

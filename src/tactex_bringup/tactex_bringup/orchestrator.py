@@ -62,6 +62,7 @@ class ExploreOptions:
     summary: str | None = None
     realtime: bool = False
     strategy: str = 'dpf+refine'
+    viewpoints: int = 4        # start configurations around the object a large reconfiguration cycles through
     namespace: str = '/tactex'
     params_file: str | None = None
     discovery_range: str = 'LOCALHOST'
@@ -92,17 +93,35 @@ def default_bag_path(object_name, seed):
     return base / f'{object_name}-seed{seed}-{stamp}'
 
 
-def start_configuration(center, extents):
-    """Start posture: the relaxed hand posture with the wrist above the estimated box.
+def start_configuration(center, extents, yaw=0.0):
+    """Start posture: the relaxed hand posture with the wrist above the side of the estimated box.
 
     At zero wrist angles the fingers point down (−z) and the palm faces +x; the wrist is placed so the
-    fingertips hang 3 cm above the box top and the palm plane lies at the box's −x face.
+    fingertips hang 3 cm above the box top and the palm plane lies 1.5 cm outside the box side it faces.
+    ``yaw`` [rad] turns the hand about the vertical: the palm then faces (cos yaw, sin yaw) from the side
+    opposite that direction.
     """
+    facing = np.array([np.cos(yaw), np.sin(yaw)])
+    side = abs(facing[0]) * extents[0] / 2.0 + abs(facing[1]) * extents[1] / 2.0  # the box's support distance
     positions = dict(HOME_POSITIONS)
-    positions['arm_x'] = float(center[0] - extents[0] / 2.0 - 0.015)
-    positions['arm_y'] = float(center[1])
+    positions['arm_x'], positions['arm_y'] = (float(v) for v in np.asarray(center[:2]) - (side + 0.015) * facing)
     positions['arm_z'] = float(center[2] + extents[2] / 2.0 + 0.22)
+    positions['wrist_yaw'] = float(yaw)
     return positions
+
+
+# The viewpoints in the order a large reconfiguration visits them: the start, the opposite side, then the two
+# flanks. The opposite side stays inside the wrist yaw range (±3.1 rad) with the controller's limit margin.
+VIEWPOINT_YAWS = (0.0, 3.05, np.pi / 2.0, -np.pi / 2.0)
+
+
+def viewpoint_parameters(center, extents, count):
+    """vmc parameters of viewpoints 1 .. count-1 (viewpoint 0 is the start configuration)."""
+    if not 1 <= count <= len(VIEWPOINT_YAWS):
+        raise ValueError(f'viewpoints must be between 1 and {len(VIEWPOINT_YAWS)}, got {count}')
+    names = ['arm_x', 'arm_y', 'arm_z', 'wrist_yaw']
+    positions = [start_configuration(center, extents, yaw)[n] for yaw in VIEWPOINT_YAWS[1:count] for n in names]
+    return {'viewpoint_joint_names': names if positions else [''], 'viewpoint_joint_positions': positions or [0.0]}
 
 
 def _run_parameters(options, scene, bag_path):
@@ -117,7 +136,7 @@ def _run_parameters(options, scene, bag_path):
                 'realtime': bool(options.realtime)},
         'tactile': {'urdf_path': urdf, 'seed': int(options.seed)},
         'field': {},
-        'vmc': {'urdf_path': urdf},
+        'vmc': {'urdf_path': urdf, **viewpoint_parameters(center, extents, options.viewpoints)},
         'recorder': {'bag_path': str(bag_path), 'use_sim_time': True, 'foxglove_port': int(options.foxglove_port)},
     }
     for node, values in options.extra.items():
@@ -299,7 +318,8 @@ def summarize(run, result, wall_time):
         'repulsive_sources': int(result.repulsive_sources),
         'reconfigurations': {'small': int(result.small_reconfigurations), 'large': int(result.large_reconfigurations),
                              'small_times_s': [round(t, 3) for t in result.small_reconfiguration_times],
-                             'large_times_s': [round(t, 3) for t in result.large_reconfiguration_times]},
+                             'large_times_s': [round(t, 3) for t in result.large_reconfiguration_times],
+                             'stall_times_s': [round(t, 3) for t in result.stall_reconfiguration_times]},
         'coverage_estimate': round(float(result.coverage_estimate), 6),
         **{k: (round(float(v), 6) if v == v else None) for k, v in metrics.items()},
         'object_mesh': str(scene.mesh_path), 'object_scale': float(scene.scale),

@@ -4,7 +4,8 @@ Strategies:
 - ``dpf``: the dynamic potential field of the paper's section 3 with its reconfiguration observer.
 - ``dpf+refine``: ``dpf`` plus the paper's improvements: attractive sources at the centres of the largest
   faces of a periodic triangulation, and cubically arranged attractive charges around every isolated contact
-  (the corners in front of the touched surface).
+  (the corners in front of the touched surface); and, beyond the paper, large reconfigurations that move the
+  hand on to the next viewpoint around the object, also when the exploration stalls (``reconfiguration``).
 - ``random``: the baseline: all RCPs head for one random target in the exploration space at a time (same
   hand, controller, speed limit and budget); a new target when an RCP reaches it, touches the object, or
   after a timeout.
@@ -38,6 +39,7 @@ class ExplorationConfig:
     reconfiguration: bool = True       # dpf, dpf+refine
     refinement: bool = True            # dpf+refine
     isolated_contacts: bool = True     # dpf+refine
+    viewpoints: bool = True            # dpf+refine: large reconfigurations change the viewpoint
     refine_period: float = 2.0
     refine_faces: int = 10
     isolation_radius: float = 0.02     # a contact with no other contact this close is isolated
@@ -75,17 +77,17 @@ class Exploration:
         self.estimate = estimate.corrupted(self._rng, noise.position, noise.orientation, noise.size)
         self._grid = grid_sources(self.estimate, field_config.grid_spacing, field_config.grid_margin)
         self.field = DynamicPotentialField(self._grid, field_config)
-        self.observer = ReconfigurationObserver(reconfiguration)
-        self._use_observer = config.reconfiguration and strategy != 'random'
         self._refine = strategy == 'dpf+refine' and config.refinement
         self._isolated = strategy == 'dpf+refine' and config.isolated_contacts
+        self.observer = ReconfigurationObserver(reconfiguration, strategy == 'dpf+refine' and config.viewpoints)
+        self._use_observer = config.reconfiguration and strategy != 'random'
         self.budget_ns = int(budget_ns)
         self.start_ns = None
         self.steps = 0
         self.contact_readings = 0
         self.coverage = 0.0
         self._progress = 0
-        self._home = None
+        self._inserted = 0
         self._next_refine = config.refine_period
         self._target = None
         self._target_since = 0.0
@@ -106,18 +108,21 @@ class Exploration:
 
     def step(self, stamp_ns, rcp_positions, rcp_speeds, tcp_speed, rcp_in_contact, rcp_normals, contact_positions,
              contact_normals):
-        """Update with one step's observations; return (RCP velocity targets n×3, go_home flag).
+        """Update with one step's observations; return (RCP velocity targets n×3, viewpoint).
+
+        ``viewpoint`` is None while the field drives the RCPs, else the index of the start configuration the
+        joints move to in a large reconfiguration (0: the initial one; the controller wraps it around).
 
         ``contact_positions`` and ``contact_normals`` (outward estimates) are every in-contact reading of the step.
         """
         if self.start_ns is None:
             self.start_ns = stamp_ns
-            self._home = np.array(rcp_positions, dtype=float)
         t = self.elapsed_ns(stamp_ns) / 1e9
         self.steps += 1
         self.contact_readings += len(contact_positions)
         deleted, inserted = self.field.observe(rcp_positions, rcp_in_contact, contact_positions)
         self._progress += deleted + len(inserted)
+        self._inserted += len(inserted)
         if self._isolated:
             for index in inserted:
                 self._charge_isolated(np.asarray(contact_positions[index]), np.asarray(contact_normals[index]))
@@ -128,15 +133,15 @@ class Exploration:
                 self.field.add_attractive(largest_face_centres(self.field.repulsive, self.config.refine_faces))
         if self.strategy == 'random':
             return tangential(self._random_velocities(t, rcp_positions, rcp_in_contact), rcp_normals,
-                              rcp_in_contact), False
+                              rcp_in_contact), None
         mode = NONE
         if self._use_observer:
-            home_distance = float(np.max(np.linalg.norm(np.asarray(rcp_positions) - self._home, axis=1)))
-            mode = self.observer.update(t, tcp_speed, float(np.mean(rcp_speeds)), self._progress, home_distance)
+            mode = self.observer.update(t, tcp_speed, float(np.mean(rcp_speeds)), float(np.max(rcp_speeds)),
+                                        self._progress, self._inserted)
         if mode == LARGE:
-            return np.zeros_like(np.asarray(rcp_positions, dtype=float)), True
+            return np.zeros_like(np.asarray(rcp_positions, dtype=float)), self.observer.target
         velocities = self.field.velocities(rcp_positions, invert_attractive=mode == SMALL)
-        return tangential(velocities, rcp_normals, rcp_in_contact), False
+        return tangential(velocities, rcp_normals, rcp_in_contact), None
 
     def _charge_isolated(self, contact, normal):
         """Attractive charges at the corners of a cube around a new contact that has no other contact nearby.

@@ -40,6 +40,8 @@ EXPLORATION_DESCRIPTIONS = {
     'reconfiguration': 'Run the reconfiguration observer (dpf, dpf+refine).',
     'refinement': 'Add sources at the largest faces of the periodic triangulation (dpf+refine).',
     'isolated_contacts': 'Surround isolated contacts with eight attractive charges (dpf+refine).',
+    'viewpoints': 'Large reconfigurations move on to the next viewpoint (the vmc node\'s start configurations), '
+                  'also when the exploration stalls (dpf+refine).',
     'refine_period': 'Sim time between triangulations [s].',
     'refine_faces': 'Attractive sources added per triangulation (largest faces).',
     'isolation_radius': 'A contact with no other contact this close is isolated [m].',
@@ -55,8 +57,12 @@ RECONFIGURATION_DESCRIPTIONS = {
     'window': '... for this long [s].',
     'small_duration': 'How long a small reconfiguration inverts the attractive sources [s].',
     'small_attempts': 'Small reconfigurations in a row without progress before a large one.',
-    'large_timeout': 'Longest joint-space return of a large reconfiguration [s].',
-    'home_tolerance': 'A large reconfiguration ends when every RCP is this close to its start [m].',
+    'large_timeout': 'Longest leg (joint-space move) of a large reconfiguration [s].',
+    'rest_speed': 'A leg of a large reconfiguration ends when every RCP is slower than this [m/s] ...',
+    'min_leg_time': '... and it has lasted this long [s].',
+    'stall_window': 'With viewpoints: a large reconfiguration when fewer than stall_contacts new contacts came '
+                    'in this long [s] (0: never).',
+    'stall_contacts': 'See stall_window.',
 }
 
 
@@ -184,11 +190,11 @@ class FieldNode(Node):
         contact_normals = np.array([xyz(c.normal) for c in touching.values()]).reshape(-1, 3)
         in_contact = np.array([n in touching for n in self._rcp_names])
         normals = np.array([xyz(touching[n].normal) if n in touching else np.zeros(3) for n in self._rcp_names])
-        velocities, go_home = run.step(stamp_ns, positions, speeds, speeds[self._rcp_names.index(self._tcp_name)],
-                                       in_contact, normals, contact_positions, contact_normals)
+        velocities, viewpoint = run.step(stamp_ns, positions, speeds, speeds[self._rcp_names.index(self._tcp_name)],
+                                         in_contact, normals, contact_positions, contact_normals)
         header = Header(stamp=states.header.stamp, frame_id=self._frame_id)
-        mode = RcpTargetArray.HOME if go_home else RcpTargetArray.FIELD
-        self._targets_pub.publish(RcpTargetArray(header=header, mode=mode, targets=[
+        mode = RcpTargetArray.FIELD if viewpoint is None else RcpTargetArray.HOME
+        self._targets_pub.publish(RcpTargetArray(header=header, mode=mode, viewpoint=viewpoint or 0, targets=[
             RcpTarget(name=n, velocity=vector3(v)) for n, v in zip(self._rcp_names, velocities)]))
         if (run.steps - 1) % self._status_every == 0:
             self._publish_status(ExplorationStatus.EXPLORING, header)
@@ -255,7 +261,7 @@ class FieldNode(Node):
             repulsive_sources=len(run.field.repulsive), small_reconfigurations=len(run.observer.small_times),
             large_reconfigurations=len(run.observer.large_times),
             small_reconfiguration_times=run.observer.small_times, large_reconfiguration_times=run.observer.large_times,
-            coverage_estimate=run.coverage)
+            stall_reconfiguration_times=run.observer.stall_times, coverage_estimate=run.coverage)
         self.get_logger().info(f'exploration finished ({reason}) after {result.sim_time:.2f} s sim time, '
                                f'{result.steps} steps, {result.repulsive_sources} repulsive sources, '
                                f'{result.small_reconfigurations} small / {result.large_reconfigurations} large '

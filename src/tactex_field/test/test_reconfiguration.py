@@ -10,7 +10,7 @@ from tactex_field.refinement import coverage_estimate, cube_corners, largest_fac
 def test_observer_waits_for_the_window_then_escalates_after_ineffective_small_reconfigurations():
     config = ReconfigurationConfig(window=1.0, small_duration=0.5, small_attempts=2, large_timeout=1.0)
     observer = ReconfigurationObserver(config)
-    modes = [(t, observer.update(t, 0.0, 0.0, progress=0, home_distance=1.0)) for t in np.arange(0, 12, 0.1)]
+    modes = [(t, observer.update(t, 0.0, 0.0, 1.0, progress=0, contacts=0)) for t in np.arange(0, 12, 0.1)]
     first_small = next(t for t, m in modes if m == SMALL)
     assert 0.95 <= first_small <= 1.05  # stuck for the whole window first
     first_large = next(t for t, m in modes if m == LARGE)
@@ -24,21 +24,51 @@ def test_progress_between_small_reconfigurations_means_escape():
     progress = 0
     for t in np.arange(0, 20, 0.05):
         progress += 1 if observer.mode == SMALL else 0  # every reconfiguration finds something new
-        observer.update(t, 0.0, 0.0, progress, 1.0)
+        observer.update(t, 0.0, 0.0, 1.0, progress, 0)
     assert len(observer.small_times) > 5 and observer.large_times == []
 
 
 def test_moving_robot_is_never_reconfigured():
     observer = ReconfigurationObserver()
-    assert all(observer.update(t, 0.05, 0.05, 0, 1.0) == NONE for t in np.arange(0, 10, 0.02))
+    assert all(observer.update(t, 0.05, 0.05, 0.05, 0, 0) == NONE for t in np.arange(0, 10, 0.02))
 
 
-def test_large_reconfiguration_ends_at_home():
-    observer = ReconfigurationObserver(ReconfigurationConfig(window=0.1, small_attempts=0, large_timeout=100))
-    assert observer.update(0.0, 0, 0, 0, 1.0) == NONE
-    assert observer.update(0.2, 0, 0, 0, 1.0) == LARGE
-    assert observer.update(0.3, 0, 0, 0, 0.5) == LARGE
-    assert observer.update(0.4, 0, 0, 0, 0.001) == NONE
+def test_large_reconfiguration_ends_when_the_hand_comes_to_rest():
+    observer = ReconfigurationObserver(ReconfigurationConfig(window=0.1, small_attempts=0, large_timeout=100,
+                                                             min_leg_time=0.5, rest_speed=0.01))
+    assert observer.update(0.0, 0, 0, 0, 0, 0) == NONE
+    assert observer.update(0.2, 0, 0, 0, 0, 0) == LARGE
+    assert observer.update(0.3, 0, 0, 0.2, 0, 0) == LARGE   # homing
+    assert observer.update(0.6, 0, 0, 0.005, 0, 0) == LARGE  # slow, but for less than min_leg_time
+    assert observer.update(0.8, 0, 0, 0.005, 0, 0) == NONE
+    assert observer.viewpoint == 0  # the paper's large reconfiguration: back to the start, always
+
+
+def test_viewpoint_change_goes_back_to_the_current_viewpoint_then_on_to_the_next():
+    config = ReconfigurationConfig(window=0.1, small_attempts=0, large_timeout=2.0, min_leg_time=0.5,
+                                   stall_window=0.0)
+    observer = ReconfigurationObserver(config, change_viewpoint=True)
+    legs = []
+    for t in np.arange(0.0, 8.0, 0.05):
+        moving = observer.mode == LARGE and (t - observer.large_times[-1]) % 2.0 < 1.0
+        if observer.update(t, 0.0, 0.0, 0.1 if moving else 0.0, 0, 0) == LARGE:
+            legs.append((len(observer.large_times), observer.target))
+    assert observer.viewpoint >= 2
+    assert observer.viewpoint == len(observer.large_times) - (observer.mode == LARGE)  # one change each
+    changes = [legs[0]] + [b for a, b in zip(legs, legs[1:]) if b != a]
+    # the first large reconfiguration: way out at viewpoint 0, on to 1; the second: way out at 1, on to 2
+    assert changes[:4] == [(1, 0), (1, 1), (2, 1), (2, 2)]
+
+
+def test_a_stalled_exploration_changes_the_viewpoint_even_while_the_hand_moves():
+    config = ReconfigurationConfig(stall_window=5.0, stall_contacts=3)
+    contacts, observer = 0, ReconfigurationObserver(config, change_viewpoint=True)
+    for t in np.arange(0.0, 20.0, 0.05):
+        contacts += int(t < 8.0 and round(t / 0.05) % 20 == 0)  # one new contact a second, then none
+        observer.update(t, 0.05, 0.05, 0.05, contacts, contacts)
+    assert observer.stall_times and 9.9 <= observer.stall_times[0] <= 10.1  # the last batch of three was full at 5 s
+    plain = ReconfigurationObserver(config)  # the paper's observer: no stall detection
+    assert all(plain.update(t, 0.05, 0.05, 0.05, 0, 0) == NONE for t in np.arange(0.0, 20.0, 0.05))
 
 
 def _pressing_run(attempts):
@@ -56,7 +86,7 @@ def test_small_reconfiguration_lifts_a_pressing_finger_off_the_surface():
     position, heights = np.array([0.0, 0.0, 0.05]), []
     for k in range(40):
         in_contact = position[2] <= 0.05 + 1e-9
-        velocities, home = run.step(k * 40_000_000, position[None], [0.0], 0.0, [in_contact], np.array([[0, 0, 1.0]]),
+        velocities, viewpoint = run.step(k * 40_000_000, position[None], [0.0], 0.0, [in_contact], np.array([[0, 0, 1.0]]),
                                     np.zeros((0, 3)), np.zeros((0, 3)))
         position = position + velocities[0] * 0.04
         position[2] = max(position[2], 0.05)  # the surface stops it
@@ -66,16 +96,16 @@ def test_small_reconfiguration_lifts_a_pressing_finger_off_the_surface():
     stuck = heights[:int(first_small / 0.04)]
     assert max(stuck) == 0.05  # pressed in place until the observer fired
     assert max(heights) > 0.05 + 0.003  # the inverted sources pushed it off the surface
-    assert not home
+    assert viewpoint is None
 
 
 def test_large_reconfiguration_after_ineffective_small_ones_sends_the_robot_home():
     run = _pressing_run(attempts=2)
     go_home = []
     for k in range(150):  # a robot that cannot move at all: every small reconfiguration is ineffective
-        _, home = run.step(k * 40_000_000, np.array([[0.0, 0.0, 0.06]]), [0.0], 0.0, [True], np.array([[0, 0, 1.0]]),
+        _, viewpoint = run.step(k * 40_000_000, np.array([[0.0, 0.0, 0.06]]), [0.0], 0.0, [True], np.array([[0, 0, 1.0]]),
                            np.zeros((0, 3)), np.zeros((0, 3)))
-        go_home.append(home)
+        go_home.append(viewpoint == 0)
     assert len(run.observer.small_times) >= 2 and run.observer.large_times
     assert any(go_home) and go_home.index(True) * 0.04 == pytest.approx(run.observer.large_times[0], abs=1e-9)
 

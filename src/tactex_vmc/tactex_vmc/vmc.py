@@ -46,3 +46,32 @@ def homing_velocities(q, q_home, velocity_limit, gain, config=VmcConfig()):
     """Joint-space return to ``q_home`` (large reconfiguration): qdot = gain (q_home - q), speed-limited."""
     limit = config.velocity_scale * np.asarray(velocity_limit, dtype=float)
     return np.clip(gain * (np.asarray(q_home, dtype=float) - np.asarray(q, dtype=float)), -limit, limit)
+
+
+def viewpoint_overrides(joint_names, names, positions):
+    """Per viewpoint 1, 2, ... a dict joint index -> value, from ``names`` and the concatenated ``positions``.
+
+    Raises ValueError naming the offending input when a name is unknown or the counts do not fit.
+    """
+    unknown = sorted(set(names) - set(joint_names))
+    if unknown:
+        raise ValueError(f"parameter 'viewpoint_joint_names' names unknown joints {unknown}")
+    if len(positions) and (not names or len(positions) % len(names)):
+        raise ValueError(f"parameter 'viewpoint_joint_positions' has {len(positions)} values, not a multiple of "
+                         f"the {len(names)} viewpoint_joint_names")
+    if not np.all(np.isfinite(positions)):
+        raise ValueError("parameter 'viewpoint_joint_positions' holds NaN or infinite values")
+    if not names:
+        return []
+    indices = [list(joint_names).index(n) for n in names]
+    return [dict(zip(indices, map(float, positions[i:i + len(names)]))) for i in range(0, len(positions), len(names))]
+
+
+def viewpoint_configuration(q_initial, overrides, viewpoint):
+    """Joint configuration of ``viewpoint`` (0: ``q_initial``; taken modulo the number of viewpoints)."""
+    q = np.array(q_initial, dtype=float)
+    index = viewpoint % (len(overrides) + 1)
+    if index:
+        for joint, value in overrides[index - 1].items():
+            q[joint] = value
+    return q

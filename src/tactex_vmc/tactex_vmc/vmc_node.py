@@ -11,7 +11,8 @@ from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import RcpState, RcpStateArray, RcpTargetArray
 from tactex_vmc.kinematics import HandKinematics
-from tactex_vmc.vmc import VmcConfig, homing_velocities, joint_velocities
+from tactex_vmc.vmc import (VmcConfig, homing_velocities, joint_velocities, viewpoint_configuration,
+                            viewpoint_overrides)
 
 
 class VmcNode(Node):
@@ -30,12 +31,21 @@ class VmcNode(Node):
                                    minimum=0.0, maximum=1.0))
         self._home_gain = declare(self, 'home_gain', 2.0, 'Gain of the joint-space return home [1/s].',
                                   minimum=0.0, maximum=100.0)
+        viewpoint_names = declare(self, 'viewpoint_joint_names', [''],
+                                  'Joints the further start configurations (viewpoints) set; the others keep '
+                                  'their initial value.')
+        viewpoint_positions = declare(self, 'viewpoint_joint_positions', [0.0],
+                                      'Viewpoints 1, 2, ...: one value per viewpoint_joint_names entry each, '
+                                      'concatenated [rad or m]; empty: the initial configuration only.')
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
         if not urdf_path:
             raise ValueError("parameter 'urdf_path' is empty")
         self._kinematics = HandKinematics(urdf_path, self._rcp_frames)
+        viewpoint_names = [n for n in viewpoint_names if n]  # [''] declares the type of an empty list
+        self._viewpoints = viewpoint_overrides(self._kinematics.joint_names, viewpoint_names,
+                                               viewpoint_positions if viewpoint_names else [])
         self._state = None  # (stamp, q, jacobians) of the newest joint_states
-        self._home = None   # the first configuration seen: where a large reconfiguration returns to
+        self._home = None   # the first configuration seen: viewpoint 0
         self._states_pub = self.create_publisher(RcpStateArray, 'rcp_states', LOCKSTEP)
         self._commands_pub = self.create_publisher(JointState, 'joint_commands', LOCKSTEP)
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, LOCKSTEP)
@@ -84,7 +94,8 @@ class VmcNode(Node):
         stamp, q, jacobians = self._state
         k = self._kinematics
         if msg.mode == RcpTargetArray.HOME:
-            qdot = homing_velocities(q, self._home, k.velocity_limit, self._home_gain, self._config)
+            qdot = homing_velocities(q, viewpoint_configuration(self._home, self._viewpoints, msg.viewpoint),
+                                     k.velocity_limit, self._home_gain, self._config)
         else:
             qdot = joint_velocities(jacobians, values, q, k.lower, k.upper, k.velocity_limit, self._config)
         self._commands_pub.publish(JointState(header=Header(stamp=stamp, frame_id=self._frame_id),

@@ -37,3 +37,23 @@ def test_homing_moves_toward_home_within_speed_limits():
     from tactex_vmc.vmc import homing_velocities
     qdot = homing_velocities(np.array([0.0, 1.0]), np.array([1.0, 0.9]), np.array([0.5, 0.5]), gain=2.0)
     np.testing.assert_allclose(qdot, [0.5, -0.2])
+
+
+def test_viewpoints_override_their_joints_and_wrap_around():
+    import pytest
+    from tactex_vmc.vmc import viewpoint_configuration, viewpoint_overrides
+    names = ['arm_x', 'arm_y', 'finger']
+    overrides = viewpoint_overrides(names, ['arm_x', 'arm_y'], [1.0, 2.0, 3.0, 4.0])
+    initial = np.array([0.1, 0.2, 0.3])
+    np.testing.assert_allclose(viewpoint_configuration(initial, overrides, 0), initial)
+    np.testing.assert_allclose(viewpoint_configuration(initial, overrides, 1), [1.0, 2.0, 0.3])
+    np.testing.assert_allclose(viewpoint_configuration(initial, overrides, 2), [3.0, 4.0, 0.3])
+    np.testing.assert_allclose(viewpoint_configuration(initial, overrides, 3), initial)  # modulo the three
+    assert viewpoint_overrides(names, [], []) == []  # the paper: only the start
+    np.testing.assert_allclose(viewpoint_configuration(initial, [], 5), initial)
+    with pytest.raises(ValueError, match='unknown joints'):
+        viewpoint_overrides(names, ['wrist'], [1.0])
+    with pytest.raises(ValueError, match='not a multiple'):
+        viewpoint_overrides(names, ['arm_x', 'arm_y'], [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match='NaN'):
+        viewpoint_overrides(names, ['arm_x'], [float('nan')])

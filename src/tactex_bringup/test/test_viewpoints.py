@@ -1,0 +1,30 @@
+import numpy as np
+import pytest
+
+from tactex_bringup.orchestrator import VIEWPOINT_YAWS, start_configuration, viewpoint_parameters
+
+
+def test_every_viewpoint_faces_the_box_from_outside_at_the_start_height():
+    center, extents = (0.1, -0.05, 0.25), (0.12, 0.07, 0.05)
+    params = viewpoint_parameters(center, extents, 4)
+    names = params['viewpoint_joint_names']
+    values = np.reshape(params['viewpoint_joint_positions'], (-1, len(names)))
+    assert len(values) == 3  # viewpoint 0 is the start itself
+    start = start_configuration(center, extents)
+    for yaw, row in zip(VIEWPOINT_YAWS[1:], values):
+        pose = dict(zip(names, row))
+        assert pose['wrist_yaw'] == pytest.approx(yaw) and abs(yaw) < 3.1  # inside the wrist's range
+        assert pose['arm_z'] == pytest.approx(start['arm_z'])
+        offset = np.array([pose['arm_x'], pose['arm_y']]) - center[:2]
+        facing = np.array([np.cos(yaw), np.sin(yaw)])
+        assert offset @ facing < 0  # the wrist is on the far side of what the palm faces
+        support = abs(facing[0]) * extents[0] / 2 + abs(facing[1]) * extents[1] / 2
+        assert -offset @ facing == pytest.approx(support + 0.015)
+    assert start['arm_x'] == pytest.approx(center[0] - extents[0] / 2 - 0.015) and start['wrist_yaw'] == 0.0
+
+
+def test_one_viewpoint_is_the_paper_and_too_many_is_an_error():
+    assert viewpoint_parameters((0, 0, 0), (0.1, 0.1, 0.1), 1) == {'viewpoint_joint_names': [''],
+                                                                  'viewpoint_joint_positions': [0.0]}
+    with pytest.raises(ValueError, match='viewpoints must be between 1 and 4, got 5'):
+        viewpoint_parameters((0, 0, 0), (0.1, 0.1, 0.1), 5)
