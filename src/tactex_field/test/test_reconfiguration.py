@@ -86,8 +86,8 @@ def test_small_reconfiguration_lifts_a_pressing_finger_off_the_surface():
     position, heights = np.array([0.0, 0.0, 0.05]), []
     for k in range(40):
         in_contact = position[2] <= 0.05 + 1e-9
-        velocities, viewpoint = run.step(k * 40_000_000, position[None], [0.0], 0.0, [in_contact], np.array([[0, 0, 1.0]]),
-                                    np.zeros((0, 3)), np.zeros((0, 3)))
+        velocities, viewpoint = run.step(k * 40_000_000, position[None], [0.0], 0.0, [in_contact],
+                                         np.array([[0, 0, 1.0]]), np.zeros((0, 3)), np.zeros((0, 3)))
         position = position + velocities[0] * 0.04
         position[2] = max(position[2], 0.05)  # the surface stops it
         heights.append(position[2])
@@ -103,8 +103,8 @@ def test_large_reconfiguration_after_ineffective_small_ones_sends_the_robot_home
     run = _pressing_run(attempts=2)
     go_home = []
     for k in range(150):  # a robot that cannot move at all: every small reconfiguration is ineffective
-        _, viewpoint = run.step(k * 40_000_000, np.array([[0.0, 0.0, 0.06]]), [0.0], 0.0, [True], np.array([[0, 0, 1.0]]),
-                           np.zeros((0, 3)), np.zeros((0, 3)))
+        _, viewpoint = run.step(k * 40_000_000, np.array([[0.0, 0.0, 0.06]]), [0.0], 0.0, [True],
+                                np.array([[0, 0, 1.0]]), np.zeros((0, 3)), np.zeros((0, 3)))
         go_home.append(viewpoint == 0)
     assert len(run.observer.small_times) >= 2 and run.observer.large_times
     assert any(go_home) and go_home.index(True) * 0.04 == pytest.approx(run.observer.large_times[0], abs=1e-9)
