@@ -72,7 +72,7 @@ def main():
             report = lift_test(bag, args.trials, seed=0, planner=(pinch, params), config=config)
             rows.append({k: report[k] for k in ('bag', 'object', 'seed', 'contacts', 'faces', 'affordances',
                                                 'plan_time_s', 'trials', 'top1_success_rate', 'top3_success_rate')}
-                        | {'results': report['results']})
+                        | {'exploration_sim_time_s': exploration_time(bag), 'results': report['results']})
             print(f"{bag} ({label}): {report['affordances']} affordances, top1 {report['top1_success_rate']:.2f}, "
                   f"top3 {report['top3_success_rate']:.2f}", flush=True)
     total = sum(r['trials'] for r in lifts)
@@ -100,6 +100,11 @@ def main():
     (out / 'grasp.json').write_text(json.dumps(summary, indent=2))
     write_markdown(out / 'grasp.md', summary)
     plot(out / 'grasp.png', summary)
+
+
+def exploration_time(bag):
+    """Sim time the bag's exploration ran [s] (its summary.json)."""
+    return json.loads((Path(bag) / 'summary.json').read_text())['sim_time_s']
 
 
 def per_object(lifts):
@@ -145,8 +150,9 @@ def write_markdown(path, summary):
     for name, row in summary['compute_time_s'].items():
         cpu = summary['compute_cpu_time_s'][name]
         lines.append(f'| {name} | ' + ' | '.join(f'{row[s]:.3f} / {cpu[s]:.3f}' for s in SIZES) + ' |')
-    lines += ['', '## Lift success (points from real explorations; trials = explored pose + seeded perturbations '
-              'of ±5 mm, ±5°)', '',
+    budgets = sorted({round(r['exploration_sim_time_s']) for r in summary['bags']})
+    lines += ['', '## Lift success (points from real explorations of ' + ' / '.join(map(str, budgets))
+              + ' s sim; trials = explored pose + seeded perturbations of ±5 mm, ±5°)', '',
               '| bag | contacts | affordances | trials | held in fixture | top-1 | top-3 |', '|---|---|---|---|---|---|---|']
     for r in summary['bags']:
         lines.append(f"| {Path(r['bag']).name} | {r['contacts']} | {r['affordances']} | {r['trials']} | "
