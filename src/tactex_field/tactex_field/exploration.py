@@ -12,7 +12,7 @@ Strategies:
 Each improvement can be switched off alone (``ExplorationConfig``) for ablation.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -40,6 +40,10 @@ class ExplorationConfig:
     refinement: bool = True            # dpf+refine
     isolated_contacts: bool = True     # dpf+refine
     viewpoints: bool = True            # dpf+refine: large reconfigurations change the viewpoint
+    # Coarse to fine: each viewpoint change scales the explored and deletion radii by this (not below
+    # the repulsive spacing), so sources left between earlier sweeps survive and the sweeps close up (receiver 180 s, seeds 1-3, coverage@5mm:
+    # 0.615 / 0.594 / 0.535 at 1.0, 0.618 / 0.612 / 0.572 at 0.7, 0.620 / 0.632 / 0.543 at 0.5).
+    viewpoint_radius_scale: float = 0.7
     refine_period: float = 2.0
     refine_faces: int = 10
     isolation_radius: float = 0.02     # a contact with no other contact this close is isolated
@@ -88,6 +92,7 @@ class Exploration:
         self.coverage = 0.0
         self._progress = 0
         self._inserted = 0
+        self._viewpoint = 0
         self._next_refine = config.refine_period
         self._target = None
         self._target_since = 0.0
@@ -138,10 +143,20 @@ class Exploration:
         if self._use_observer:
             mode = self.observer.update(t, tcp_speed, float(np.mean(rcp_speeds)), float(np.max(rcp_speeds)),
                                         self._progress, self._inserted)
+        if self.observer.viewpoint != self._viewpoint:
+            self._viewpoint = self.observer.viewpoint
+            self._narrow_radii()
         if mode == LARGE:
             return np.zeros_like(np.asarray(rcp_positions, dtype=float)), self.observer.target
         velocities = self.field.velocities(rcp_positions, invert_attractive=mode == SMALL)
         return tangential(velocities, rcp_normals, rcp_in_contact), None
+
+    def _narrow_radii(self):
+        """Scale the explored and deletion radii by ``viewpoint_radius_scale``, not below the spacing of the
+        repulsive sources (the resolution the contact set is kept at)."""
+        c, scale = self.field.config, self.config.viewpoint_radius_scale
+        self.field.config = replace(c, explored_radius=max(c.explored_radius * scale, c.repulsive_spacing),
+                                    deletion_radius=max(c.deletion_radius * scale, c.repulsive_spacing))
 
     def _charge_isolated(self, contact, normal):
         """Attractive charges at the corners of a cube around a new contact that has no other contact nearby.

@@ -42,6 +42,7 @@ EXPLORATION_DESCRIPTIONS = {
     'isolated_contacts': 'Surround isolated contacts with eight attractive charges (dpf+refine).',
     'viewpoints': 'Large reconfigurations move on to the next viewpoint (the vmc node\'s start configurations), '
                   'also when the exploration stalls (dpf+refine).',
+    'viewpoint_radius_scale': 'Each viewpoint change scales explored_radius and deletion_radius by this.',
     'refine_period': 'Sim time between triangulations [s].',
     'refine_faces': 'Attractive sources added per triangulation (largest faces).',
     'isolation_radius': 'A contact with no other contact this close is isolated [m].',

@@ -138,3 +138,21 @@ def test_isolated_contact_gets_the_charges_in_front_of_it_and_a_neighbour_does_n
     plain.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
     plain.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]])
     assert len(plain.field.attractive) == 0  # dpf without the improvement
+
+
+def test_each_viewpoint_change_of_dpf_refine_narrows_the_explored_and_deletion_radii():
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    reconfiguration = ReconfigurationConfig(stall_window=2.0, min_leg_time=0.2)
+    runs = {strategy: Exploration(estimate, 10**12, 0, strategy, FieldConfig(), ExplorationConfig(refine_period=1e9),
+                                  reconfiguration=reconfiguration) for strategy in ('dpf+refine', 'dpf')}
+    for run in runs.values():
+        for k in range(100):  # a hand at rest that touches nothing: the exploration stalls
+            run.step(k * 40_000_000, np.array([[0.3, 0.0, 0.0]]), [0.0], 0.0, [False], np.zeros((1, 3)),
+                     np.zeros((0, 3)), np.zeros((0, 3)))
+    refined, plain = runs['dpf+refine'], runs['dpf']
+    assert refined.observer.stall_times and refined.observer.viewpoint >= 1
+    scale = ExplorationConfig().viewpoint_radius_scale ** refined.observer.viewpoint
+    floor = FieldConfig().repulsive_spacing
+    assert refined.field.config.explored_radius == pytest.approx(max(FieldConfig().explored_radius * scale, floor))
+    assert refined.field.config.deletion_radius == pytest.approx(max(FieldConfig().deletion_radius * scale, floor))
+    assert plain.observer.viewpoint == 0 and plain.field.config == FieldConfig()  # the paper's dpf: unchanged
