@@ -40,9 +40,10 @@ class ExplorationConfig:
     refinement: bool = True            # dpf+refine
     isolated_contacts: bool = True     # dpf+refine
     viewpoints: bool = True            # dpf+refine: large reconfigurations change the viewpoint
-    # Coarse to fine: each viewpoint change scales the explored and deletion radii by this (not below
-    # the repulsive spacing), so sources left between earlier sweeps survive and the sweeps close up (receiver 180 s, seeds 1-3, coverage@5mm:
-    # 0.615 / 0.594 / 0.535 at 1.0, 0.618 / 0.612 / 0.572 at 0.7, 0.620 / 0.632 / 0.543 at 0.5).
+    # Coarse to fine: each viewpoint change scales the explored and deletion radii by this (not below the
+    # repulsive spacing), so sources left between earlier sweeps survive and the sweeps close up (receiver,
+    # 180 s, seeds 1-3, coverage@5mm: 0.615 / 0.594 / 0.535 at 1.0, 0.618 / 0.612 / 0.572 at 0.7,
+    # 0.620 / 0.632 / 0.543 at 0.5).
     viewpoint_radius_scale: float = 0.7
     refine_period: float = 2.0
     refine_faces: int = 10

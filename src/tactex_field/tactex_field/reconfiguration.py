@@ -12,8 +12,9 @@ hand on to the next of several start configurations around the object (*viewpoin
 initial one) instead of back to the same one: first back to the current viewpoint (the way out, as in the
 paper), then to the next (a move above the object). And a *stalled* exploration, fewer than
 ``stall_contacts`` new contacts within ``stall_window`` seconds, also starts one: the hand keeps revisiting
-what it knows while sources it cannot reach from here remain. Each leg of a large reconfiguration ends when the hand has come to rest (every RCP
-slower than ``rest_speed`` after at least ``min_leg_time``) or after ``large_timeout``.
+what it knows while sources it cannot reach from here remain. Each leg of a large reconfiguration ends when
+the hand has come to rest (every RCP slower than ``rest_speed`` after at least ``min_leg_time``) or after
+``large_timeout``.
 """
 
 from dataclasses import dataclass
