@@ -24,9 +24,10 @@ import math
 import time
 
 import numpy as np
+import shapely
 from shapely.geometry import Polygon
 
-from tactex_grasp.faces import FaceParameters, grow_faces, plane_basis
+from tactex_grasp.faces import FaceParameters, face_boundaries, grow_faces, plane_basis
 
 FILTERS = ('parallelism', 'face_size', 'mutual_visibility', 'face_distance', 'approach')
 
@@ -140,133 +141,173 @@ class GraspResult:
     compute_time: float = 0.0
 
 
-def parallelism(face_a, face_b, params):
-    """1 - angle / max_parallel_angle, where angle is between n_a and -n_b (opposing normals); 0 rejects."""
-    angle = math.acos(float(np.clip(-face_a.normal @ face_b.normal, -1.0, 1.0)))
-    return max(0.0, 1.0 - angle / params.max_parallel_angle)
+def _dot(a, b):
+    """Dot products over the last axis."""
+    return np.einsum('...i,...i->...', a, b)
 
 
-def face_size(face_a, face_b, params):
+def parallelism(normals_a, normals_b, params):
+    """1 - angle / max_parallel_angle, where angle is between n_a and -n_b (opposing normals); 0 rejects.
+
+    Like every filter here it takes arrays of pairs (one pair per row; a single pair works too).
+    """
+    angle = np.arccos(np.clip(-_dot(normals_a, normals_b), -1.0, 1.0))
+    return np.maximum(0.0, 1.0 - angle / params.max_parallel_angle)
+
+
+def face_size(areas_a, areas_b, params):
     """a / (a + min_face_area) of the smaller area a, when both lie within [min_face_area, max_face_area]."""
-    small, large = sorted((face_a.area, face_b.area))
-    if small < params.min_face_area or large > params.max_face_area or small <= 0:
-        return 0.0
-    return small / (small + params.min_face_area)
+    small, large = np.minimum(areas_a, areas_b), np.maximum(areas_a, areas_b)
+    accepted = (small >= params.min_face_area) & (large <= params.max_face_area) & (small > 0)
+    return np.where(accepted, small / np.maximum(small + params.min_face_area, 1e-300), 0.0)
 
 
-def grasping_frame(face_a, face_b):
-    """The grasping plane: (unit grasp axis from face a toward face b, origin midway, in-plane basis 2×3)."""
+def grasping_frames(centres_a, normals_a, centres_b, normals_b):
+    """The grasping planes: (unit grasp axes from face a toward face b, origins midway, in-plane bases M×2×3)."""
     # The mean of one normal and the other's reverse; sensed normals may point in or out, so orient by the centres.
-    axis = face_a.normal - face_b.normal
-    axis /= np.linalg.norm(axis)
-    if (face_b.centre - face_a.centre) @ axis < 0:
-        axis = -axis
+    axes = normals_a - normals_b
+    axes /= np.linalg.norm(axes, axis=-1, keepdims=True)
+    axes *= np.where(_dot(centres_b - centres_a, axes) < 0, -1.0, 1.0)[..., None]
     # Midway between the two planes along the axis, through the faces' mean centre.
-    origin = 0.5 * (face_a.centre + face_b.centre)
-    return axis, origin, plane_basis(axis)
+    origins = 0.5 * (centres_a + centres_b)
+    return axes, origins, plane_basis(axes)
 
 
-def _projected(face, basis, origin):
-    """The face's boundary polygon projected along the grasp axis into the grasping plane."""
+def _projected(boundaries, origins, bases):
+    """Face boundaries (3D vertices, one array per pair) projected along each pair's grasp axis into its grasping
+    plane (origins M×3, bases M×2×3), as shapely polygons."""
+    sizes = [len(boundary) for boundary in boundaries]
+    uv = np.einsum('nj,nij->ni', np.concatenate(boundaries) - np.repeat(origins, sizes, axis=0),
+                   np.repeat(bases, sizes, axis=0))
+    polygons = shapely.polygons(shapely.linearrings(uv, indices=np.repeat(np.arange(len(sizes)), sizes)))
     # An affine image of a convex polygon is convex, so it needs no repair unless it degenerates.
-    polygon = Polygon((face.boundary() - origin) @ basis.T)
-    return polygon if polygon.is_valid else Polygon()
+    return np.where(shapely.is_valid(polygons), polygons, Polygon())
 
 
-def mutual_visibility(face_a, face_b, params):
-    """(overlap area / smaller projected area, overlap polygon) in the grasping plane; 0 rejects."""
-    axis, origin, basis = grasping_frame(face_a, face_b)
-    overlap = _projected(face_a, basis, origin).intersection(_projected(face_b, basis, origin))
-    area = overlap.area
-    if area <= 0 or area < params.min_overlap_area:
-        return 0.0, overlap
-    return area / min(face_a.area, face_b.area), overlap
+def mutual_visibility(faces_a, faces_b, params):
+    """(overlap area / smaller projected area, overlap polygons) in the grasping planes of the face pairs
+    (two sequences of faces); 0 rejects."""
+    _, origins, bases = grasping_frames(*_planes(faces_a), *_planes(faces_b))
+    return _visibility(face_boundaries(faces_a), face_boundaries(faces_b), [face.area for face in faces_a],
+                       [face.area for face in faces_b], origins, bases, params)
 
 
-def face_distance(width, params):
+def _visibility(boundaries_a, boundaries_b, areas_a, areas_b, origins, bases, params):
+    """mutual_visibility of pairs given by their faces' boundaries and areas and their grasping planes."""
+    overlaps = shapely.intersection(_projected(boundaries_a, origins, bases), _projected(boundaries_b, origins, bases))
+    areas = shapely.area(overlaps)
+    accepted = (areas > 0) & (areas >= params.min_overlap_area)
+    return np.where(accepted, areas / np.maximum(np.minimum(areas_a, areas_b), 1e-300), 0.0), overlaps
+
+
+def face_distance(widths, params):
     """1 - width / max_width for a width within [min_width, max_width] (narrower grasps are steadier); 0 rejects."""
-    if not params.min_width <= width <= params.max_width:
-        return 0.0
-    return 1.0 - width / params.max_width
+    accepted = (params.min_width <= widths) & (widths <= params.max_width)
+    return np.where(accepted, 1.0 - widths / params.max_width, 0.0)
 
 
-def approach_filter(axis, params):
+def _unit_hint(params):
+    hint = np.asarray(params.approach_hint, dtype=float)
+    return hint / np.linalg.norm(hint)
+
+
+def approach_filter(axes, params):
     """sin of the angle between the grasp axis and the approach hint, when that angle is >= min_axis_tilt."""
-    hint = np.asarray(params.approach_hint, dtype=float)
-    hint /= np.linalg.norm(hint)
-    tilt = math.acos(float(np.clip(abs(axis @ hint), 0.0, 1.0)))
-    if tilt < params.min_axis_tilt:
-        return 0.0
-    return max(math.sin(tilt), 1e-6)
+    tilt = np.arccos(np.clip(np.abs(axes @ _unit_hint(params)), 0.0, 1.0))
+    return np.where(tilt >= params.min_axis_tilt, np.maximum(np.sin(tilt), 1e-6), 0.0)
 
 
-def approach_direction(axis, params):
-    """The approach hint made perpendicular to the grasp axis (any perpendicular when they are parallel)."""
+def approach_directions(axes, params):
+    """The approach hint made perpendicular to each grasp axis (any perpendicular when they are parallel)."""
     hint = np.asarray(params.approach_hint, dtype=float)
-    direction = hint - (hint @ axis) * axis
-    if np.linalg.norm(direction) < 1e-6:
-        direction = plane_basis(axis)[0]
-    return direction / np.linalg.norm(direction)
+    directions = hint - (axes @ hint)[..., None] * axes
+    parallel = np.linalg.norm(directions, axis=-1) < 1e-6
+    directions = np.where(parallel[..., None], plane_basis(axes)[..., 0, :], directions)
+    return directions / np.linalg.norm(directions, axis=-1, keepdims=True)
 
 
 def occupied_centroid(points, cell):
     """Centroid of one point per occupied ``cell``-sized grid cell: the explored surface's centre, whatever the
     density the contacts sample it at."""
     points = np.asarray(points, dtype=float)
-    _, first = np.unique(np.floor(points / cell).astype(np.int64), axis=0, return_index=True)
-    return points[first].mean(axis=0)
+    cells = np.floor(points / cell).astype(np.int64)
+    # A stable sort by cell puts each cell's points together, its first contact first (np.unique(axis=0) is ~10x
+    # slower on rows).
+    order = np.lexsort(cells.T[::-1])
+    starts = np.concatenate([[True], np.any(np.diff(cells[order], axis=0) != 0, axis=1)])
+    return points[order[starts]].mean(axis=0)
 
 
-def centre_term(midpoint, centre, params):
-    """centre_weight × max(0, 1 - offset / centre_offset_scale), the grasp centre's offset from ``centre`` taken
+def centre_term(midpoints, centre, params):
+    """centre_weight × max(0, 1 - offset / centre_offset_scale), each grasp centre's offset from ``centre`` taken
     across the approach hint."""
-    hint = np.asarray(params.approach_hint, dtype=float)
-    hint /= np.linalg.norm(hint)
-    offset = np.asarray(midpoint, dtype=float) - centre
-    offset -= (offset @ hint) * hint
-    return params.centre_weight * max(0.0, 1.0 - float(np.linalg.norm(offset)) / params.centre_offset_scale)
+    hint = _unit_hint(params)
+    offsets = np.asarray(midpoints, dtype=float) - centre
+    offsets -= (offsets @ hint)[..., None] * hint
+    return params.centre_weight * np.maximum(0.0, 1.0 - np.linalg.norm(offsets, axis=-1) / params.centre_offset_scale)
 
 
-def _plane_hit(point, axis, face):
-    """Where the line through ``point`` along ``axis`` meets the face's plane."""
-    t = ((face.centre - point) @ face.normal) / (axis @ face.normal)
-    return point + t * axis
+def _plane_hits(points, axes, centres, normals):
+    """Where the lines through ``points`` along ``axes`` meet the planes (centres, normals)."""
+    return points + (_dot(centres - points, normals) / _dot(axes, normals))[..., None] * axes
 
 
-def evaluate_pair(face_a, face_b, index_a, index_b, params, object_centre=None):
-    """Run the pipeline on one ordered pair; return an Affordance or None when a filter rejects it.
+def _planes(faces):
+    """(centres, normals) of the faces as M×3 arrays."""
+    return (np.array([face.centre for face in faces]).reshape(-1, 3),
+            np.array([face.normal for face in faces]).reshape(-1, 3))
 
-    With the ``object_centre`` (``occupied_centroid``) and ``centre_weight > 0`` it carries the centre term.
+
+def _keep(columns, mask):
+    """The rows of every column (array) where ``mask`` holds."""
+    return {name: values[mask] for name, values in columns.items()}
+
+
+def evaluate_pairs(faces, pairs, params, object_centre=None):
+    """Run the pipeline on the ordered face pairs (index pairs into ``faces``); return the Affordances of the
+    pairs no filter rejects, in the order of ``pairs``. Each filter runs at once on all the pairs still in.
+
+    With the ``object_centre`` (``occupied_centroid``) and ``centre_weight > 0`` they carry the centre term.
     """
-    outputs = {'parallelism': parallelism(face_a, face_b, params)}
-    if not outputs['parallelism']:
-        return None
-    outputs['face_size'] = face_size(face_a, face_b, params)
-    if not outputs['face_size']:
-        return None
-    visibility, overlap = mutual_visibility(face_a, face_b, params)
-    outputs['mutual_visibility'] = visibility
-    if not visibility:
-        return None
-    axis, origin, basis = grasping_frame(face_a, face_b)
-    centre = np.asarray(overlap.centroid.coords[0])
-    midpoint = origin + centre @ basis
-    point_a = _plane_hit(midpoint, axis, face_a)
-    point_b = _plane_hit(midpoint, axis, face_b)
-    width = float((point_b - point_a) @ axis)
-    outputs['face_distance'] = face_distance(width, params)
-    if not outputs['face_distance']:
-        return None
+    pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
+    centres, normals = _planes(faces)
+    areas = np.array([face.area for face in faces])
+    a, b = pairs[:, 0], pairs[:, 1]
+    pair = {'a': a, 'b': b, 'parallelism': parallelism(normals[a], normals[b], params),
+            'face_size': face_size(areas[a], areas[b], params)}
+    pair = _keep(pair, (pair['parallelism'] > 0) & (pair['face_size'] > 0))
+    if not len(pair['a']):
+        return []
+    a, b = pair['a'], pair['b']
+    pair['axis'], pair['origin'], pair['basis'] = grasping_frames(centres[a], normals[a], centres[b], normals[b])
+    boundaries = face_boundaries(faces)
+    pair['mutual_visibility'], pair['overlap'] = _visibility(
+        [boundaries[i] for i in a], [boundaries[j] for j in b], areas[a], areas[b], pair['origin'], pair['basis'],
+        params)
+    pair = _keep(pair, pair['mutual_visibility'] > 0)
+    if not len(pair['a']):
+        return []
+    a, b, axes = pair['a'], pair['b'], pair['axis']
+    overlap_centres = shapely.get_coordinates(shapely.centroid(pair['overlap']))
+    midpoints = pair['origin'] + np.einsum('mi,mij->mj', overlap_centres, pair['basis'])
+    pair['point_a'] = _plane_hits(midpoints, axes, centres[a], normals[a])
+    pair['point_b'] = _plane_hits(midpoints, axes, centres[b], normals[b])
+    pair['width'] = _dot(pair['point_b'] - pair['point_a'], axes)
+    pair['face_distance'] = face_distance(pair['width'], params)
     if params.min_axis_tilt > 0:
-        outputs['approach'] = approach_filter(axis, params)
-        if not outputs['approach']:
-            return None
-    centre = 0.0
+        pair['approach'] = approach_filter(axes, params)
+    names = [name for name in FILTERS if name in pair]
+    pair = _keep(pair, np.all([pair[name] > 0 for name in names], axis=0))
+    pair['centre'] = np.zeros(len(pair['a']))
     if object_centre is not None and params.centre_weight > 0:
-        centre = centre_term(0.5 * (point_a + point_b), object_centre, params)
-    return Affordance(face_a=index_a, face_b=index_b, filters=outputs, score=float(sum(outputs.values())),
-                      width=width, overlap_area=float(overlap.area), grasp_point_a=point_a, grasp_point_b=point_b,
-                      approach=approach_direction(axis, params), centre=centre)
+        pair['centre'] = centre_term(0.5 * (pair['point_a'] + pair['point_b']), object_centre, params)
+    directions = approach_directions(pair['axis'], params)
+    return [Affordance(face_a=int(pair['a'][k]), face_b=int(pair['b'][k]),
+                       filters={name: float(pair[name][k]) for name in names},
+                       score=float(sum(float(pair[name][k]) for name in names)), width=float(pair['width'][k]),
+                       overlap_area=float(pair['overlap'][k].area), grasp_point_a=pair['point_a'][k],
+                       grasp_point_b=pair['point_b'][k], approach=directions[k], centre=float(pair['centre'][k]))
+            for k in range(len(pair['a']))]
 
 
 def plan_grasps(points, normals, params=GraspParameters(), max_results=None):
@@ -275,14 +316,10 @@ def plan_grasps(points, normals, params=GraspParameters(), max_results=None):
     start = time.perf_counter()
     faces = grow_faces(points, normals, params.face_parameters(), params.outline_radius)
     normals_matrix = np.array([f.normal for f in faces]).reshape(-1, 3)
-    # Only nearly opposing normals can pass the parallelism filter; this prunes the O(F^2) loop cheaply.
+    # Only nearly opposing normals can pass the parallelism filter; this prunes the O(F^2) pairs cheaply.
     opposing = np.argwhere(np.triu(-normals_matrix @ normals_matrix.T > math.cos(params.max_parallel_angle), 1))
     centre = occupied_centroid(points, params.centre_cell) if len(opposing) else None
-    affordances = []
-    for i, j in opposing:
-        affordance = evaluate_pair(faces[i], faces[j], int(i), int(j), params, centre)
-        if affordance is not None:
-            affordances.append(affordance)
+    affordances = evaluate_pairs(faces, opposing, params, centre)
     affordances.sort(key=lambda x: (-x.rank_key, x.face_a, x.face_b))
     if max_results is not None:
         affordances = affordances[:max_results]

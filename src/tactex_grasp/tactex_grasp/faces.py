@@ -7,13 +7,12 @@ instead of one region wrapping round it. Seeds are taken in order of local flatn
 """
 
 from dataclasses import dataclass
-import math
 
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.spatial import cKDTree
 import shapely
-from shapely.geometry import MultiPoint, Polygon
+from shapely.geometry import Polygon
 
 
 @dataclass(frozen=True)
@@ -48,43 +47,78 @@ class Face:
 
     def boundary(self):
         """3D vertices (M×3) of the boundary polygon, without the closing repeat."""
-        return self.from_plane(np.asarray(self.polygon.exterior.coords)[:-1])
+        return face_boundaries([self])[0]
+
+
+def face_boundaries(faces):
+    """The 3D boundary vertices (M×3, without the closing repeat) of each face, in one vectorised shapely pass."""
+    rings = shapely.get_exterior_ring([face.polygon for face in faces])
+    coordinates, owner = shapely.get_coordinates(rings, return_index=True)
+    ends = np.cumsum(np.bincount(owner, minlength=len(faces)))
+    return [face.from_plane(uv[:-1]) for face, uv in zip(faces, np.split(coordinates, ends[:-1]))]
 
 
 def cross(a, b):
-    """Cross product of two 3-vectors (np.cross costs ~50 µs of axis handling per call here)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    """Cross product over the last axis of 3-vectors (np.cross costs ~50 µs of axis handling per call here)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1], a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
 def plane_basis(normal):
-    """Two unit vectors that complete ``normal`` to a right-handed orthonormal frame (u, v, normal)."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    """Two unit vectors u, v that complete ``normal`` to a right-handed orthonormal frame (u, v, normal): (2, 3)
+    for one normal, (M, 2, 3) for M normals (M×3)."""
+    normal = np.asarray(normal, dtype=float)
+    helper = np.where(np.abs(normal[..., :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     u = cross(normal, helper)
-    u /= math.sqrt(u @ u)
-    return np.stack([u, cross(normal, u)])
+    u /= np.sqrt(np.einsum('...i,...i->...', u, u))[..., None]
+    return np.stack([u, cross(normal, u)], axis=-2)
+
+
+def fit_planes(points, normals, regions):
+    """Least-squares plane of each region (an index array into ``points``): (centroids F×3, unit normals F×3,
+    each oriented like the mean of its sensed ``normals``)."""
+    members = np.concatenate(regions)
+    sizes = np.array([len(region) for region in regions])
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    centres = np.add.reduceat(points[members], starts, axis=0) / sizes[:, None]
+    offsets = points[members] - np.repeat(centres, sizes, axis=0)
+    covariances = np.add.reduceat(np.einsum('ni,nj->nij', offsets, offsets), starts, axis=0) / sizes[:, None, None]
+    fitted = np.linalg.eigh(covariances)[1][:, :, 0]
+    mean_normals = np.add.reduceat(normals[members], starts, axis=0) / sizes[:, None]
+    # Few or collinear points leave the fitted normal undetermined; the sensed normals are the better estimate then.
+    undetermined = (sizes < 3) | (np.abs(np.einsum('fi,fi->f', fitted, mean_normals))
+                                  < 0.5 * np.linalg.norm(mean_normals, axis=1))
+    fitted = np.where(undetermined[:, None], mean_normals, fitted)
+    fitted /= np.linalg.norm(fitted, axis=1, keepdims=True)
+    fitted *= np.where(np.einsum('fi,fi->f', fitted, mean_normals) >= 0, 1.0, -1.0)[:, None]
+    return centres, fitted
 
 
 def fit_plane(points, normals):
     """Least-squares plane of ``points``: (centroid, unit normal oriented like the mean of ``normals``)."""
-    centre = points.mean(axis=0)
-    normal = np.linalg.svd(points - centre, full_matrices=False)[2][-1] if len(points) >= 3 else normals.mean(axis=0)
-    mean_normal = normals.mean(axis=0)
-    # Few or collinear points leave the SVD normal undetermined; the sensed normals are the better estimate then.
-    if len(points) < 3 or abs(np.dot(normal, mean_normal)) < 0.5 * np.linalg.norm(mean_normal):
-        normal = mean_normal
-    normal = normal / np.linalg.norm(normal)
-    return centre, (normal if np.dot(normal, mean_normal) >= 0 else -normal)
+    centres, fitted = fit_planes(points, normals, [np.arange(len(points))])
+    return centres[0], fitted[0]
 
 
-def _face(points, normals, members, outline_radius):
-    centre, normal = fit_plane(points[members], normals[members])
-    basis = plane_basis(normal)
-    uv = (points[members] - centre) @ basis.T
+def _faces(points, normals, regions, outline_radius):
+    """The Face of each member-index array in ``regions``; the outlines are built in one vectorised shapely pass."""
+    if not regions:
+        return []
+    centres, plane_normals = fit_planes(points, normals, regions)
+    bases = plane_basis(plane_normals)
+    sizes = [len(members) for members in regions]
+    # In-plane coordinates of every member about its face's centre.
+    uv = np.einsum('nj,nij->ni', points[np.concatenate(regions)] - np.repeat(centres, sizes, axis=0),
+                   np.repeat(bases, sizes, axis=0))
     # Each contact stands for a small patch of surface, so the outline is the hull grown by that radius.
-    polygon = MultiPoint(uv).convex_hull.buffer(outline_radius, quad_segs=4)
-    polygon = shapely.normalize(polygon) if isinstance(polygon, Polygon) else Polygon()
-    return Face(centre=centre, normal=normal, basis=basis, members=np.asarray(members), polygon=polygon,
-                area=float(polygon.area))
+    hulls = shapely.convex_hull(shapely.multipoints(uv, indices=np.repeat(np.arange(len(regions)), sizes)))
+    outlines = shapely.normalize(shapely.buffer(hulls, outline_radius, quad_segs=4))
+    faces = []
+    for members, centre, normal, basis, outline in zip(regions, centres, plane_normals, bases, outlines):
+        polygon = outline if isinstance(outline, Polygon) else Polygon()
+        faces.append(Face(centre=centre, normal=normal, basis=basis, members=members, polygon=polygon,
+                          area=float(polygon.area)))
+    return faces
 
 
 def neighbour_graph(points, count, radius):
@@ -103,11 +137,17 @@ def neighbour_graph(points, count, radius):
     return (graph + graph.T).tocsr()
 
 
-def _gather(indptr, indices, rows):
-    """Concatenated CSR column indices of ``rows`` (vectorised row slicing)."""
-    starts, lengths = indptr[rows], indptr[rows + 1] - indptr[rows]
-    offsets = np.repeat(starts - np.cumsum(lengths) + lengths, lengths)
-    return indices[offsets + np.arange(lengths.sum())]
+def padded_neighbours(graph):
+    """The CSR graph's rows as an (N, max degree) index array padded with N (a sentinel index).
+
+    Gathering a frontier's neighbours is then one fancy index instead of a ragged slice per row.
+    """
+    n = graph.shape[0]
+    degrees = np.diff(graph.indptr)
+    padded = np.full((n, max(int(degrees.max(initial=0)), 1)), n, dtype=graph.indices.dtype)
+    rows = np.repeat(np.arange(n), degrees)
+    padded[rows, np.arange(len(rows)) - graph.indptr[rows]] = graph.indices
+    return padded
 
 
 def grow_faces(points, normals, params=FaceParameters(), outline_radius=0.0):
@@ -126,50 +166,60 @@ def grow_faces(points, normals, params=FaceParameters(), outline_radius=0.0):
                             minlength=len(points)) / np.maximum(np.diff(graph.indptr), 1)
     order = np.lexsort((np.arange(len(points)), -agreement))
     cos_angle = np.cos(params.max_angle)
-    assigned = np.zeros(len(points), dtype=bool)
+    neighbours = padded_neighbours(graph)
+    # One row per point, (x, y, z, 1, nx, ny, nz): a wave gathers its candidates' rows once, and rowsᵀ·rows[:, :4]
+    # gives the sums of the moments (count, sum of points, of outer products, of normals) in one product.
+    moment_rows = np.hstack([points, np.ones((len(points), 1)), normals])
+    # free[i]: point i is in no face yet and not in the growing one; the sentinel index N is never free.
+    free = np.ones(len(points) + 1, dtype=bool)
+    free[-1] = False
     # Points of a region that stayed too small are not tried as seeds again (they may still join a face).
     tried = np.zeros(len(points), dtype=bool)
-    in_face = np.zeros(len(points), dtype=bool)
-    faces = []
+    slot = np.zeros(len(points) + 1, dtype=np.intp)
+    regions = []
     for seed in order:
-        if assigned[seed] or tried[seed]:
+        if not free[seed] or tried[seed]:
             continue
         members = [np.array([seed])]
-        in_face[seed] = True
-        centre, normal = points[seed], normals[seed]
-        # Running sums give the members' covariance without refitting from scratch at every wave.
-        total, total_outer, count = points[seed].copy(), np.outer(points[seed], points[seed]), 1
-        normal_sum = normals[seed].copy()
-        fitted_count = 1
-        frontier = np.array([seed])
+        free[seed] = False
+        normal = normals[seed]
+        # Running moment sums give the members' centroid and covariance without refitting from scratch.
+        moments = np.outer(moment_rows[seed], moment_rows[seed, :4])
+        count = fitted_count = 1
+        centre = points[seed]
+        frontier = members[0]
         while len(frontier):
-            candidates = np.unique(_gather(graph.indptr, graph.indices, frontier))
-            candidates = candidates[~assigned[candidates] & ~in_face[candidates]]
-            accept = candidates[(normals[candidates] @ normal >= cos_angle)
-                                & (np.abs((points[candidates] - centre) @ normal) <= params.max_plane_distance)]
-            if not len(accept):
+            candidates = neighbours[frontier].ravel()
+            candidates = candidates[free[candidates]]
+            # Drop repeats without sorting: the last occurrence of an index wins its slot and is the one kept.
+            slot[candidates] = np.arange(len(candidates))
+            candidates = candidates[slot[candidates] == np.arange(len(candidates))]
+            candidate_rows = moment_rows[candidates]
+            offset = candidate_rows[:, :3] @ normal - centre @ normal
+            joins = (candidate_rows[:, 4:] @ normal >= cos_angle) & (np.abs(offset) <= params.max_plane_distance)
+            if not joins.any():
                 break
-            in_face[accept] = True
-            members.append(accept)
-            frontier = accept
-            total += points[accept].sum(axis=0)
-            total_outer += points[accept].T @ points[accept]
-            normal_sum += normals[accept].sum(axis=0)
-            count += len(accept)
-            centre = total / count
+            frontier = candidates[joins]
+            free[frontier] = False
+            members.append(frontier)
+            joined = candidate_rows[joins]
+            moments += joined.T @ joined[:, :4]
+            count = moments[3, 3]
+            centre = moments[:3, 3] / count
             # Refit once the face has grown by a fifth: the plane barely moves in between.
             if count >= 3 and count >= 1.2 * fitted_count:
                 fitted_count = count
-                fitted = np.linalg.eigh(total_outer / count - np.outer(centre, centre))[1][:, 0]
+                fitted = np.linalg.eigh(moments[:3, :3] / count - np.outer(centre, centre))[1][:, 0]
+                normal_sum = moments[4:, 3]
                 # Collinear members leave the fitted normal undetermined; keep the sensed one then.
                 if abs(fitted @ normal_sum) >= 0.5 * np.linalg.norm(normal_sum):
                     normal = fitted if fitted @ normal_sum >= 0 else -fitted
         members = np.concatenate(members)
-        in_face[members] = False
         if count < params.min_points:
+            free[members] = True
             tried[members] = True
             continue
-        assigned[members] = True
-        faces.append(_face(points, normals, np.sort(members), outline_radius))
+        regions.append(np.sort(members))
+    faces = _faces(points, normals, regions, outline_radius)
     faces.sort(key=lambda f: -f.area)
     return faces

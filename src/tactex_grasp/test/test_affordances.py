@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from shapely.geometry import box as shapely_box
 
-from tactex_grasp.affordances import (GraspParameters, check_parameters, evaluate_pair, face_distance, face_size,
+from tactex_grasp.affordances import (GraspParameters, check_parameters, evaluate_pairs, face_distance, face_size,
                                       mutual_visibility, parallelism, plan_grasps, with_overrides)
 from tactex_grasp.faces import Face, plane_basis
 
@@ -24,22 +24,22 @@ PARAMS = GraspParameters(min_axis_tilt=0.0)
 
 
 def test_parallelism_measures_the_angle_between_opposing_normals():
-    a = square_face([0, -0.03, 0], [0, -1, 0])
-    assert parallelism(a, square_face([0, 0.03, 0], [0, 1, 0]), PARAMS) == pytest.approx(1.0)
-    tilted = square_face([0, 0.03, 0], [0, math.cos(0.2), math.sin(0.2)])
+    a = np.array([0.0, -1.0, 0.0])
+    assert parallelism(a, np.array([0.0, 1.0, 0.0]), PARAMS) == pytest.approx(1.0)
+    tilted = np.array([0, math.cos(0.2), math.sin(0.2)])
     assert parallelism(a, tilted, PARAMS) == pytest.approx(1 - 0.2 / PARAMS.max_parallel_angle)
-    assert parallelism(a, square_face([0.03, 0, 0], [1, 0, 0]), PARAMS) == 0.0
-    assert parallelism(a, square_face([0, 0.03, 0], [0, -1, 0]), PARAMS) == 0.0
+    # One row per pair: perpendicular and same-facing normals are rejected.
+    assert parallelism(np.tile(a, (2, 1)), np.array([[1.0, 0, 0], [0, -1.0, 0]]), PARAMS).tolist() == [0.0, 0.0]
 
 
 def test_face_size_rejects_faces_outside_the_thresholds():
     params = GraspParameters(min_face_area=1e-4, max_face_area=1e-2)
-    small = square_face([0, 0, 0], [0, 1, 0], half=0.004)          # 0.64e-4 m^2
-    good = square_face([0, 0.05, 0], [0, -1, 0], half=0.02)        # 16e-4 m^2
-    huge = square_face([0, 0.05, 0], [0, -1, 0], half=0.06)        # 144e-4 m^2
+    small, good, huge = 0.64e-4, 16e-4, 144e-4          # m^2
     assert face_size(small, good, params) == 0.0
     assert face_size(good, huge, params) == 0.0
     assert 0.0 < face_size(good, good, params) < 1.0
+    assert face_size(np.array([small, good]), np.array([good, good]), params).tolist() == [0.0, face_size(good, good,
+                                                                                                           params)]
 
 
 def test_mutual_visibility_is_the_overlap_in_the_grasping_plane():
@@ -47,25 +47,28 @@ def test_mutual_visibility_is_the_overlap_in_the_grasping_plane():
     # Face b shifted 1 cm along the plane's first axis: half of each face overlaps the other.
     b_basis = plane_basis(np.array([0.0, 1.0, 0.0]))
     b = square_face([0, 0.03, 0.25] + 0.01 * b_basis[0], [0, 1, 0])
-    value, overlap = mutual_visibility(a, b, PARAMS)
-    assert overlap.area == pytest.approx(0.03 * 0.04, rel=1e-6)
-    assert value == pytest.approx(0.75, rel=1e-6)
     far = square_face([0.2, 0.03, 0.25], [0, 1, 0])
-    assert mutual_visibility(a, far, PARAMS)[0] == 0.0
+    values, overlaps = mutual_visibility([a, a], [b, far], PARAMS)
+    assert overlaps[0].area == pytest.approx(0.03 * 0.04, rel=1e-6)
+    assert values[0] == pytest.approx(0.75, rel=1e-6)
+    assert values[1] == 0.0
 
 
 def test_face_distance_keeps_widths_within_the_spread():
     params = GraspParameters(min_width=0.01, max_width=0.1)
-    assert face_distance(0.005, params) == 0.0
-    assert face_distance(0.12, params) == 0.0
-    assert face_distance(0.04, params) > face_distance(0.08, params) > 0.0
+    outputs = face_distance(np.array([0.005, 0.12, 0.04, 0.08]), params)
+    assert outputs[0] == outputs[1] == 0.0
+    assert outputs[2] > outputs[3] > 0.0
 
 
 def test_grasp_points_are_the_overlap_centre_on_each_face():
     a = square_face([0.0, -0.03, 0.25], [0, -1, 0], half=0.02)
     b = square_face([0.01, 0.03, 0.26], [0, 1, 0], half=0.02)
-    affordance = evaluate_pair(a, b, 0, 1, PARAMS)
-    assert affordance is not None
+    far = square_face([0.2, 0.03, 0.25], [0, 1, 0])
+    affordances = evaluate_pairs([a, b, far], [(0, 2), (0, 1)], PARAMS)
+    assert len(affordances) == 1, 'the pair without overlap is rejected'
+    affordance = affordances[0]
+    assert (affordance.face_a, affordance.face_b) == (0, 1)
     # The overlap of the two squares seen along y is x in [-0.01, 0.02], z in [0.24, 0.27].
     assert affordance.grasp_point_a == pytest.approx([0.005, -0.03, 0.255], abs=1e-9)
     assert affordance.grasp_point_b == pytest.approx([0.005, 0.03, 0.255], abs=1e-9)
