@@ -23,9 +23,10 @@ from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
 
 SIZES = (1000, 5000, 20000)
+COMPUTE_REPEATS = 7
 
 
-def compute_times(params, objects=('box', 'cylinder', 'receiver'), repeats=3):
+def compute_times(params, objects=('box', 'cylinder', 'receiver'), repeats=COMPUTE_REPEATS):
     """({object: {size: median wall s}}, {object: {size: median CPU s}}) of plan_grasps on noisy surface samples.
 
     The CPU time of this process is the figure to compare when the machine is shared (wall time then includes
@@ -143,7 +144,7 @@ def held_trials(lift):
 def write_markdown(path, summary):
     """The benchmark table."""
     lines = ['# Grasp affordances benchmark', '',
-             f"## Planner compute time (median of 3, seconds; wall / CPU of the process; 1-min load average "
+             f"## Planner compute time (median of {COMPUTE_REPEATS}, seconds; wall / CPU of the process; 1-min load average "
              f"{summary['load_average_1min']:.1f} on {summary['cpu_count']} cores)", '',
              '| object | ' + ' | '.join(f'{s // 1000}k' for s in SIZES) + ' |',
              '|---|' + '---|' * len(SIZES)]
