@@ -173,6 +173,8 @@ def test_malformed_joint_commands_are_dropped_and_the_sim_holds_its_step(ros):
 @pytest.mark.parametrize('module, name, value', [
     ('tactex_field.field_node', 'max_speed', '-1.0'),
     ('tactex_field.field_node', 'default_strategy', 'teleport'),
+    ('tactex_field.field_node', 'refine_method', 'delaunay'),
+    ('tactex_field.field_node', 'pivot_radii', '[0.0]'),
     ('tactex_sim.tactile_node', 'normal_source', 'guess'),
     ('tactex_vmc.vmc_node', 'velocity_scale', '7.0'),
 ])

@@ -18,7 +18,8 @@ import numpy as np
 
 from tactex_field.potential_field import DynamicPotentialField, ObjectEstimate, grid_sources, tangential
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
-from tactex_field.refinement import coverage_estimate, cube_corners, largest_face_centres
+from tactex_field.refinement import (coverage_estimate, cube_corners, hull_triangles, largest_face_centres,
+                                    surface_triangles)
 
 STRATEGIES = ('dpf', 'dpf+refine', 'random')
 
@@ -47,6 +48,19 @@ class ExplorationConfig:
     viewpoint_radius_scale: float = 0.7
     refine_period: float = 2.0
     refine_faces: int = 10
+    # The paper's triangulation of the point set: 'ball_pivoting' (the surface) or 'hull' (refinement module).
+    # Receiver, 180 s, seeds 1-3, coverage@5mm: hull 0.618 / 0.612 / 0.572; ball pivoting with the field's radii
+    # 0.636 / 0.666 / 0.557, with the refined radii below 0.703 / 0.755 / 0.599 (20 faces: 0.664 / 0.739 / 0.463).
+    refine_method: str = 'ball_pivoting'
+    pivot_radii: tuple = (0.006, 0.012)  # ball_pivoting: ball radii [m]
+    # A refinement source sits on the surface between two sweeps, 5-10 mm from the contacts of both, where the
+    # field's radii (10 mm explored, 15 mm free) delete it before a fingertip gets there. It is deleted only by a
+    # contact this close (0: the field's explored radius) ...
+    refined_radius: float = 0.005
+    # ... or an RCP passing without contact this close (0: the field's deletion radius). 5 mm: sources no
+    # fingertip can reach hold the hand (0.714 / 0.680 / 0.521); 15 mm: 0.580 / 0.629 / 0.500. The field's radii
+    # for the first 30 s (60 s), then these: 0.716 / 0.707 / 0.517 (0.671 / 0.675 / 0.469).
+    refined_free_radius: float = 0.008
     isolation_radius: float = 0.02     # a contact with no other contact this close is isolated
     isolation_half_edge: float = 0.012  # half-edge of the cube of charges around it
     coverage_radius: float = 0.01      # hull points this close to a contact count as explored (estimate)
@@ -93,6 +107,7 @@ class Exploration:
         self.coverage = 0.0
         self._progress = 0
         self._inserted = 0
+        self._repulsive_normals = np.zeros((0, 3))   # the contact normal of each repulsive source
         self._viewpoint = 0
         self._next_refine = config.refine_period
         self._target = None
@@ -127,6 +142,8 @@ class Exploration:
         self.steps += 1
         self.contact_readings += len(contact_positions)
         deleted, inserted = self.field.observe(rcp_positions, rcp_in_contact, contact_positions)
+        if len(inserted):
+            self._repulsive_normals = np.vstack([self._repulsive_normals, np.asarray(contact_normals)[inserted]])
         self._progress += deleted + len(inserted)
         self._inserted += len(inserted)
         if self._isolated:
@@ -136,7 +153,9 @@ class Exploration:
             self._next_refine += self.config.refine_period
             self.coverage = coverage_estimate(self.field.repulsive, self.config.coverage_radius, self._rng)
             if self._refine:
-                self.field.add_attractive(largest_face_centres(self.field.repulsive, self.config.refine_faces))
+                self.field.add_attractive(largest_face_centres(self._triangulation(), self.config.refine_faces),
+                                          deletion_radius=self.config.refined_free_radius or None,
+                                          explored_radius=self.config.refined_radius or None)
         if self.strategy == 'random':
             return tangential(self._random_velocities(t, rcp_positions, rcp_in_contact), rcp_normals,
                               rcp_in_contact), None
@@ -151,6 +170,12 @@ class Exploration:
             return np.zeros_like(np.asarray(rcp_positions, dtype=float)), self.observer.target
         velocities = self.field.velocities(rcp_positions, invert_attractive=mode == SMALL)
         return tangential(velocities, rcp_normals, rcp_in_contact), None
+
+    def _triangulation(self):
+        """The refinement's triangulation of the repulsive sources (``refine_method``)."""
+        if self.config.refine_method == 'ball_pivoting':
+            return surface_triangles(self.field.repulsive, self._repulsive_normals, self.config.pivot_radii)
+        return hull_triangles(self.field.repulsive)
 
     def _narrow_radii(self):
         """Scale the explored and deletion radii by ``viewpoint_radius_scale``, not below the spacing of the

@@ -20,6 +20,7 @@ from tactex_common.qos import LOCKSTEP
 from tactex_field.exploration import STRATEGIES, EstimateNoise, Exploration, ExplorationConfig, validate_goal
 from tactex_field.potential_field import FieldConfig, ObjectEstimate
 from tactex_field.reconfiguration import ReconfigurationConfig
+from tactex_field.refinement import REFINE_METHODS
 from tactex_interfaces.action import Explore
 from tactex_interfaces.msg import (ExplorationStatus, RcpStateArray, RcpTarget, RcpTargetArray,
                                    TactileContactArray)
@@ -45,6 +46,11 @@ EXPLORATION_DESCRIPTIONS = {
     'viewpoint_radius_scale': 'Each viewpoint change scales explored_radius and deletion_radius by this.',
     'refine_period': 'Sim time between triangulations [s].',
     'refine_faces': 'Attractive sources added per triangulation (largest faces).',
+    'refine_method': "Triangulation of the refinement: 'hull' (convex hull) or 'ball_pivoting' (surface).",
+    'pivot_radii': 'ball_pivoting: the ball radii [m].',
+    'refined_radius': 'The refinement\'s sources are deleted only by a contact this close [m] (0: '
+                      'explored_radius) ...',
+    'refined_free_radius': '... and by an RCP passing without contact this close [m] (0: deletion_radius).',
     'isolation_radius': 'A contact with no other contact this close is isolated [m].',
     'isolation_half_edge': 'Half-edge of the cube of charges around an isolated contact [m].',
     'coverage_radius': 'Hull points this close to a contact count as explored in the coverage estimate [m].',
@@ -74,7 +80,10 @@ def declare_dataclass(node, cls, descriptions, prefix=''):
     for f in fields(cls):
         default = getattr(defaults, f.name)
         bounds = {} if isinstance(default, bool) else {'minimum': 0, 'maximum': 1000}
-        values[f.name] = declare(node, prefix + f.name, default, descriptions[f.name], **bounds)
+        # ROS parameters hold lists; the dataclasses keep tuples.
+        value = declare(node, prefix + f.name, list(default) if isinstance(default, tuple) else default,
+                        descriptions[f.name], **bounds)
+        values[f.name] = tuple(value) if isinstance(default, tuple) else value
     return cls(**values)
 
 
@@ -96,6 +105,12 @@ class FieldNode(Node):
                                                   prefix='reconfiguration.')
         if self._config.grid_spacing <= 0.0 or self._config.softening <= 0.0:
             raise ValueError("parameters 'grid_spacing' and 'softening' must be > 0")
+        if self._exploration.refine_method not in REFINE_METHODS:
+            raise ValueError(f"parameter 'refine_method' = '{self._exploration.refine_method}' is not one of "
+                             f"{', '.join(REFINE_METHODS)}")
+        if not self._exploration.pivot_radii or min(self._exploration.pivot_radii) <= 0.0:
+            raise ValueError(f"parameter 'pivot_radii' must be positive radii, got "
+                             f"{list(self._exploration.pivot_radii)}")
         self._noise = EstimateNoise(
             position=declare(self, 'estimate_position_noise', 0.01, 'Noise added to the estimated position [m].',
                              minimum=0.0, maximum=1.0),

@@ -9,7 +9,9 @@ object estimate; repulsive sources (q_r) mark touched surface. Each robot contro
 with v = -k_v grad Phi, limited to a maximum speed. The softening eps keeps the field finite at a source.
 Update rules: an attractive source that an RCP passes within ``deletion_radius`` of without contact is
 deleted (that space is free); one within ``explored_radius`` of a contact is deleted too (that surface is
-known); each contact inserts a repulsive source unless one lies within ``repulsive_spacing``.
+known); each contact inserts a repulsive source unless one lies within ``repulsive_spacing``. A source may
+be added with radii of its own for either rule (a source put on the surface, in a gap between explored
+strips, must survive until a contact comes that close).
 """
 
 from dataclasses import dataclass
@@ -75,6 +77,8 @@ class DynamicPotentialField:
     def __init__(self, attractive_positions, config=FieldConfig()):
         self.config = config
         self.attractive = np.asarray(attractive_positions, dtype=float).reshape(-1, 3)
+        # Per attractive source: its own deletion and explored radius (columns), NaN for the configured ones.
+        self._own_radii = np.full((len(self.attractive), 2), np.nan)
         self.repulsive = np.zeros((0, 3))
 
     def _charged_sources(self, invert_attractive):
@@ -111,9 +115,12 @@ class DynamicPotentialField:
         speed = np.linalg.norm(v, axis=1, keepdims=True)
         return np.where(speed > self.config.max_speed, v * self.config.max_speed / np.maximum(speed, 1e-12), v)
 
-    def add_attractive(self, positions):
-        """Insert attractive sources."""
-        self.attractive = np.vstack([self.attractive, np.asarray(positions, dtype=float).reshape(-1, 3)])
+    def add_attractive(self, positions, deletion_radius=None, explored_radius=None):
+        """Insert attractive sources; radii given [m] replace the configured ones for them."""
+        positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+        self.attractive = np.vstack([self.attractive, positions])
+        own = [np.nan if radius is None else float(radius) for radius in (deletion_radius, explored_radius)]
+        self._own_radii = np.vstack([self._own_radii, np.tile(own, (len(positions), 1))])
 
     def observe(self, rcp_positions, rcp_in_contact, contact_positions):
         """Apply the update rules for one step; return (number of attractive deleted, indices of the contacts
@@ -124,11 +131,13 @@ class DynamicPotentialField:
         contacts = np.asarray(contact_positions, dtype=float).reshape(-1, 3)
         if len(self.attractive):
             keep = np.ones(len(self.attractive), dtype=bool)
-            for probes, radius in ((free, c.deletion_radius), (contacts, c.explored_radius)):
+            for column, (probes, radius) in enumerate(((free, c.deletion_radius), (contacts, c.explored_radius))):
                 if len(probes):  # a handful of probes: a dense distance matrix beats building a tree
                     distance = np.linalg.norm(self.attractive[:, None, :] - probes[None], axis=-1)
-                    keep &= distance.min(axis=1) >= radius
+                    own = self._own_radii[:, column]
+                    keep &= distance.min(axis=1) >= np.where(np.isfinite(own), own, radius)
             self.attractive = self.attractive[keep]
+            self._own_radii = self._own_radii[keep]
         inserted = []
         for index, contact in enumerate(contacts):
             if len(self.repulsive) and np.min(np.linalg.norm(self.repulsive - contact, axis=1)) < c.repulsive_spacing:

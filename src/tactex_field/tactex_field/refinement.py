@@ -1,13 +1,22 @@
-"""Triangulation refinement and the self-estimated coverage (paper, section 3). Pure numpy/scipy.
+"""Triangulation refinement and the self-estimated coverage (paper, section 3). Pure (numpy, scipy, open3d).
 
-Method: the convex hull of the contact set (scipy/Qhull). Its faces are small where contacts are dense and
-large over gaps, so the centres of the largest faces are where exploration should go next. The hull is
-deterministic, needs no tuning radius, and costs about a millisecond for a few thousand points; it
-over-bridges concavities, where the new sources are deleted as soon as an RCP passes them without contact.
+Two triangulations of the contact set, ``REFINE_METHODS``; the faces of either are small where contacts are
+dense and large over gaps, so the centres of the largest faces are where exploration should go next.
+
+- ``hull``: the convex hull (scipy/Qhull). Deterministic, no radius to tune, about a millisecond for a few
+  thousand points; it bridges concavities (the new sources there are deleted as soon as an RCP passes them
+  without contact) and, being convex, lies off the surface between two sweeps of a curved face.
+- ``ball_pivoting``: the surface triangulation of the oriented contacts by ball pivoting (Bernardini et al.,
+  open3d) with the given ball radii. Its faces follow the surface, so the largest span the strips left
+  between neighbouring sweeps (up to twice the largest radius wide); wider holes stay open and are the grid's
+  to fill. A few milliseconds for a few hundred contacts.
 """
 
 import numpy as np
+import open3d as o3d
 from scipy.spatial import ConvexHull, QhullError, cKDTree
+
+REFINE_METHODS = ('hull', 'ball_pivoting')
 
 
 def hull_triangles(points):
@@ -22,14 +31,26 @@ def hull_triangles(points):
     return points[hull.simplices]
 
 
+def surface_triangles(points, normals, radii):
+    """Vertices (m×3×3) of the ball-pivoting triangulation of the oriented ``points`` (normals N×3) with balls
+    of the given ``radii`` [m]; empty for fewer than three points."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(points) < 3:
+        return np.zeros((0, 3, 3))
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
+    cloud.normals = o3d.utility.Vector3dVector(np.asarray(normals, dtype=float).reshape(-1, 3))
+    mesh = o3d.geometry.TriangleMesh.create_from_point_cloud_ball_pivoting(
+        cloud, o3d.utility.DoubleVector([float(r) for r in radii]))
+    return np.asarray(mesh.vertices)[np.asarray(mesh.triangles, dtype=int).reshape(-1, 3)]
+
+
 def triangle_areas(triangles):
     """Areas of m triangles (m×3×3)."""
     return 0.5 * np.linalg.norm(np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]), axis=1)
 
 
-def largest_face_centres(points, count):
-    """Centroids of the ``count`` largest hull faces of the contact set, largest first."""
-    triangles = hull_triangles(points)
+def largest_face_centres(triangles, count):
+    """Centroids of the ``count`` largest of the triangles (m×3×3), largest first."""
     if not len(triangles):
         return np.zeros((0, 3))
     order = np.argsort(-triangle_areas(triangles), kind='stable')[:count]

@@ -57,6 +57,16 @@ def test_sources_passed_without_contact_are_deleted_and_contacts_insert_repulsiv
     assert len(field.repulsive) == 1
 
 
+def test_a_source_with_its_own_radius_outlives_the_configured_ones():
+    field = DynamicPotentialField([[0.0, 0, 0]], FieldConfig(deletion_radius=0.015, explored_radius=0.01))
+    field.add_attractive([[0.1, 0, 0]], deletion_radius=0.005, explored_radius=0.005)
+    # A contact 8 mm from both and a free RCP 12 mm from both: only the source with the configured radii goes.
+    field.observe([[0.0, 0.012, 0], [0.1, 0.012, 0]], [False, False], [[0.0, 0, 0.008], [0.1, 0, 0.008]])
+    np.testing.assert_allclose(field.attractive, [[0.1, 0, 0]])
+    field.observe(np.zeros((0, 3)), np.zeros(0, bool), [[0.1, 0, 0.004]])
+    assert len(field.attractive) == 0
+
+
 def test_tangential_removes_only_the_inward_component():
     v = np.array([[1.0, 0, -1.0], [1.0, 0, -1.0], [0, 0, 1.0]])
     n = np.array([[0, 0, 1.0], [0, 0, 1.0], [0, 0, 1.0]])

@@ -4,7 +4,8 @@ import pytest
 from tactex_field.exploration import Exploration, ExplorationConfig
 from tactex_field.potential_field import DynamicPotentialField, FieldConfig, ObjectEstimate
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
-from tactex_field.refinement import coverage_estimate, cube_corners, largest_face_centres
+from tactex_field.refinement import (coverage_estimate, cube_corners, hull_triangles, largest_face_centres,
+                                    surface_triangles)
 
 
 def test_observer_waits_for_the_window_then_escalates_after_ineffective_small_reconfigurations():
@@ -115,11 +116,24 @@ def test_refinement_targets_the_largest_gap():
     dense = rng.normal(size=(400, 3))
     dense /= np.linalg.norm(dense, axis=1, keepdims=True)
     sparse_cap = dense[dense[:, 2] < 0.5]  # a hole around +z
-    centres = largest_face_centres(sparse_cap, 3)
+    centres = largest_face_centres(hull_triangles(sparse_cap), 3)
     assert len(centres) == 3 and np.all(centres[:, 2] > 0.4)
     rng = np.random.default_rng(1)
     assert coverage_estimate(sparse_cap, 0.2, rng) < 0.9 < coverage_estimate(dense, 0.2, rng)
-    assert largest_face_centres(np.zeros((3, 3)), 5).shape == (0, 3)
+    assert largest_face_centres(hull_triangles(np.zeros((3, 3))), 5).shape == (0, 3)
+
+
+def test_ball_pivoting_finds_the_strip_between_two_sweeps_that_the_hull_cannot():
+    # Contacts on a 4 mm grid over a flat face, with a 12 mm strip (20 < x < 32 mm) never touched.
+    x, y = np.meshgrid(np.arange(0.0, 0.061, 0.004), np.arange(0.0, 0.061, 0.004))
+    points = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
+    points = points[(points[:, 0] < 0.0199) | (points[:, 0] > 0.0321)]
+    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    assert len(hull_triangles(points)) == 0, 'a flat contact set has no hull'
+    centres = largest_face_centres(surface_triangles(points, normals, (0.006, 0.012)), 10)
+    assert len(centres) == 10
+    assert np.all((centres[:, 0] > 0.02) & (centres[:, 0] < 0.032)), 'every new source lies in the strip'
+    assert surface_triangles(points[:2], normals[:2], (0.006,)).shape == (0, 3, 3)
 
 
 def test_isolated_contact_gets_the_charges_in_front_of_it_and_a_neighbour_does_not():
