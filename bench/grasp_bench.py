@@ -144,8 +144,8 @@ def held_trials(lift):
 def write_markdown(path, summary):
     """The benchmark table."""
     lines = ['# Grasp affordances benchmark', '',
-             f"## Planner compute time (median of {COMPUTE_REPEATS}, seconds; wall / CPU of the process; 1-min load average "
-             f"{summary['load_average_1min']:.1f} on {summary['cpu_count']} cores)", '',
+             f"## Planner compute time (median of {COMPUTE_REPEATS}, seconds; wall / CPU of the process; 1-min load "
+             f"average {summary['load_average_1min']:.1f} on {summary['cpu_count']} cores)", '',
              '| object | ' + ' | '.join(f'{s // 1000}k' for s in SIZES) + ' |',
              '|---|' + '---|' * len(SIZES)]
     for name, row in summary['compute_time_s'].items():

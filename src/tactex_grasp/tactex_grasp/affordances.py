@@ -185,7 +185,7 @@ def _projected(boundaries, origins, bases):
 
 
 def mutual_visibility(faces_a, faces_b, params):
-    """(overlap area / smaller projected area, overlap polygons) in the grasping planes of the face pairs
+    """(overlap area / the smaller face's area, overlap polygons) in the grasping planes of the face pairs
     (two sequences of faces); 0 rejects."""
     _, origins, bases = grasping_frames(*_planes(faces_a), *_planes(faces_b))
     return _visibility(face_boundaries(faces_a), face_boundaries(faces_b), [face.area for face in faces_a],
