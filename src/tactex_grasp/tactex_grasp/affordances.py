@@ -184,16 +184,9 @@ def _projected(boundaries, origins, bases):
     return np.where(shapely.is_valid(polygons), polygons, Polygon())
 
 
-def mutual_visibility(faces_a, faces_b, params):
-    """(overlap area / the smaller face's area, overlap polygons) in the grasping planes of the face pairs
-    (two sequences of faces); 0 rejects."""
-    _, origins, bases = grasping_frames(*_planes(faces_a), *_planes(faces_b))
-    return _visibility(face_boundaries(faces_a), face_boundaries(faces_b), [face.area for face in faces_a],
-                       [face.area for face in faces_b], origins, bases, params)
-
-
-def _visibility(boundaries_a, boundaries_b, areas_a, areas_b, origins, bases, params):
-    """mutual_visibility of pairs given by their faces' boundaries and areas and their grasping planes."""
+def mutual_visibility(boundaries_a, boundaries_b, areas_a, areas_b, origins, bases, params):
+    """(overlap area / the smaller face's area, overlap polygons) of face pairs, given by their faces' boundaries
+    (``Face.boundary``, one array per pair) and areas, in their grasping planes (``grasping_frames``); 0 rejects."""
     overlaps = shapely.intersection(_projected(boundaries_a, origins, bases), _projected(boundaries_b, origins, bases))
     areas = shapely.area(overlaps)
     accepted = (areas > 0) & (areas >= params.min_overlap_area)
@@ -281,7 +274,7 @@ def evaluate_pairs(faces, pairs, params, object_centre=None):
     a, b = pair['a'], pair['b']
     pair['axis'], pair['origin'], pair['basis'] = grasping_frames(centres[a], normals[a], centres[b], normals[b])
     boundaries = face_boundaries(faces)
-    pair['mutual_visibility'], pair['overlap'] = _visibility(
+    pair['mutual_visibility'], pair['overlap'] = mutual_visibility(
         [boundaries[i] for i in a], [boundaries[j] for j in b], areas[a], areas[b], pair['origin'], pair['basis'],
         params)
     pair = _keep(pair, pair['mutual_visibility'] > 0)
@@ -315,7 +308,7 @@ def plan_grasps(points, normals, params=GraspParameters(), max_results=None):
     point set."""
     start = time.perf_counter()
     faces = grow_faces(points, normals, params.face_parameters(), params.outline_radius)
-    normals_matrix = np.array([f.normal for f in faces]).reshape(-1, 3)
+    _, normals_matrix = _planes(faces)
     # Only nearly opposing normals can pass the parallelism filter; this prunes the O(F^2) pairs cheaply.
     opposing = np.argwhere(np.triu(-normals_matrix @ normals_matrix.T > math.cos(params.max_parallel_angle), 1))
     centre = occupied_centroid(points, params.centre_cell) if len(opposing) else None

@@ -94,12 +94,6 @@ def fit_planes(points, normals, regions):
     return centres, fitted
 
 
-def fit_plane(points, normals):
-    """Least-squares plane of ``points``: (centroid, unit normal oriented like the mean of ``normals``)."""
-    centres, fitted = fit_planes(points, normals, [np.arange(len(points))])
-    return centres[0], fitted[0]
-
-
 def _faces(points, normals, regions, outline_radius):
     """The Face of each member-index array in ``regions``; the outlines are built in one vectorised shapely pass."""
     if not regions:

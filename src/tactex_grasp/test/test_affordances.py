@@ -7,8 +7,8 @@ import pytest
 from shapely.geometry import box as shapely_box
 
 from tactex_grasp.affordances import (GraspParameters, check_parameters, evaluate_pairs, face_distance, face_size,
-                                      mutual_visibility, parallelism, plan_grasps, with_overrides)
-from tactex_grasp.faces import Face, plane_basis
+                                      grasping_frames, mutual_visibility, parallelism, plan_grasps, with_overrides)
+from tactex_grasp.faces import Face, face_boundaries, plane_basis
 
 
 def square_face(centre, normal, half=0.02, offset=(0.0, 0.0)):
@@ -48,7 +48,10 @@ def test_mutual_visibility_is_the_overlap_in_the_grasping_plane():
     b_basis = plane_basis(np.array([0.0, 1.0, 0.0]))
     b = square_face([0, 0.03, 0.25] + 0.01 * b_basis[0], [0, 1, 0])
     far = square_face([0.2, 0.03, 0.25], [0, 1, 0])
-    values, overlaps = mutual_visibility([a, a], [b, far], PARAMS)
+    _, origins, bases = grasping_frames(np.array([a.centre, a.centre]), np.array([a.normal, a.normal]),
+                                        np.array([b.centre, far.centre]), np.array([b.normal, far.normal]))
+    values, overlaps = mutual_visibility(face_boundaries([a, a]), face_boundaries([b, far]), [a.area, a.area],
+                                         [b.area, far.area], origins, bases, PARAMS)
     assert overlaps[0].area == pytest.approx(0.03 * 0.04, rel=1e-6)
     assert values[0] == pytest.approx(0.75, rel=1e-6)
     assert values[1] == 0.0

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from tactex_grasp.faces import FaceParameters, fit_plane, grow_faces, plane_basis
+from tactex_grasp.faces import FaceParameters, fit_planes, grow_faces, plane_basis
 
 
 def test_plane_basis_is_orthonormal_and_right_handed():
@@ -14,12 +14,12 @@ def test_plane_basis_is_orthonormal_and_right_handed():
         assert np.allclose(np.cross(u, v), normal)
 
 
-def test_fit_plane_follows_the_sensed_orientation():
+def test_fitted_plane_follows_the_sensed_orientation():
     rng = np.random.default_rng(1)
     points = np.c_[rng.uniform(-0.02, 0.02, (50, 2)), np.full(50, 0.1)]
-    centre, normal = fit_plane(points, np.tile([0.0, 0.0, -1.0], (50, 1)))
-    assert np.allclose(normal, [0.0, 0.0, -1.0], atol=1e-9)
-    assert np.isclose(centre[2], 0.1)
+    centres, normals = fit_planes(points, np.tile([0.0, 0.0, -1.0], (50, 1)), [np.arange(50)])
+    assert np.allclose(normals[0], [0.0, 0.0, -1.0], atol=1e-9)
+    assert np.isclose(centres[0, 2], 0.1)
 
 
 def test_box_gives_its_six_faces_with_their_areas(sample_box):
