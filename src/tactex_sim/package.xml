@@ -15,6 +15,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pybullet</exec_depend>
   <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-open3d</exec_depend>
 
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-shapely</exec_depend>

@@ -153,22 +153,25 @@ class FieldNode(Node):
 
     # ---- lockstep inputs -------------------------------------------------------------------------------
     def _on_states(self, msg):
-        values = [xyz(r.position) for r in msg.rcps] + [xyz(r.velocity) for r in msg.rcps]
-        if not all(np.all(np.isfinite(v)) for v in values):
+        values = np.array([(r.position.x, r.position.y, r.position.z, r.velocity.x, r.velocity.y, r.velocity.z)
+                           for r in msg.rcps], dtype=float).reshape(-1, 6)
+        if not np.all(np.isfinite(values)):
             self.get_logger().warn('dropping rcp_states with non-finite values', throttle_duration_sec=2.0)
             return
-        self._states[ns_from_time(msg.header.stamp)] = msg
+        self._states[ns_from_time(msg.header.stamp)] = (msg.header.stamp, [r.name for r in msg.rcps], values)
         self._advance()
 
     def _on_contacts(self, msg):
-        touching = [c for c in msg.contacts if c.in_contact]
-        values = [xyz(c.position) for c in touching] + [xyz(c.normal) for c in touching]
-        if not all(np.all(np.isfinite(v)) for v in values) \
-                or any(abs(np.linalg.norm(xyz(c.normal)) - 1.0) > 1e-3 for c in touching):
+        readings = [(c.sensor, (c.position.x, c.position.y, c.position.z, c.normal.x, c.normal.y, c.normal.z))
+                    for c in msg.contacts if c.in_contact]
+        values = np.array([v for _, v in readings], dtype=float).reshape(-1, 6)
+        if not np.all(np.isfinite(values)) or np.any(np.abs(np.linalg.norm(values[:, 3:], axis=1) - 1.0) > 1e-3):
             self.get_logger().warn('dropping contacts with non-finite positions or non-unit normals',
                                    throttle_duration_sec=2.0)
             return
-        self._contacts[ns_from_time(msg.header.stamp)] = msg
+        touching = dict(readings)  # one reading per sensor: a repeated sensor's last
+        self._contacts[ns_from_time(msg.header.stamp)] = (list(touching),
+                                                          np.array(list(touching.values())).reshape(-1, 6))
         self._advance()
 
     def _advance(self):
@@ -194,21 +197,22 @@ class FieldNode(Node):
         reason = run.termination(stamp_ns)
         if reason:
             return self._finish(reason, stamp_ns)
-        by_name = {rcp.name: rcp for rcp in states.rcps}
-        missing = [n for n in self._rcp_names if n not in by_name]
+        stamp, names, rcp_values = states
+        row = {name: i for i, name in enumerate(names)}
+        missing = [n for n in self._rcp_names if n not in row]
         if missing:
             self.get_logger().error(f'rcp_states lacks the RCPs {missing}; stopping the exploration')
             return self._finish('aborted', stamp_ns, f'rcp_states lacks {missing}')
-        positions = np.array([xyz(by_name[n].position) for n in self._rcp_names])
-        speeds = np.array([np.linalg.norm(xyz(by_name[n].velocity)) for n in self._rcp_names])
-        touching = {c.sensor: c for c in contacts.contacts if c.in_contact}
-        contact_positions = np.array([xyz(c.position) for c in touching.values()]).reshape(-1, 3)
-        contact_normals = np.array([xyz(c.normal) for c in touching.values()]).reshape(-1, 3)
-        in_contact = np.array([n in touching for n in self._rcp_names])
-        normals = np.array([xyz(touching[n].normal) if n in touching else np.zeros(3) for n in self._rcp_names])
+        rcp_values = rcp_values[[row[n] for n in self._rcp_names]]
+        positions, speeds = rcp_values[:, :3], np.linalg.norm(rcp_values[:, 3:], axis=1)
+        sensors, contact_values = contacts
+        contact_row = {sensor: i for i, sensor in enumerate(sensors)}
+        in_contact = np.array([n in contact_row for n in self._rcp_names])
+        normals = np.zeros((len(self._rcp_names), 3))
+        normals[in_contact] = contact_values[[contact_row[n] for n in self._rcp_names if n in contact_row], 3:]
         velocities, viewpoint = run.step(stamp_ns, positions, speeds, speeds[self._rcp_names.index(self._tcp_name)],
-                                         in_contact, normals, contact_positions, contact_normals)
-        header = Header(stamp=states.header.stamp, frame_id=self._frame_id)
+                                         in_contact, normals, contact_values[:, :3], contact_values[:, 3:])
+        header = Header(stamp=stamp, frame_id=self._frame_id)
         mode = RcpTargetArray.FIELD if viewpoint is None else RcpTargetArray.HOME
         self._targets_pub.publish(RcpTargetArray(header=header, mode=mode, viewpoint=viewpoint or 0, targets=[
             RcpTarget(name=n, velocity=vector3(v)) for n, v in zip(self._rcp_names, velocities)]))

@@ -105,8 +105,8 @@ class DynamicPotentialField:
         for sources, charge in self._charged_sources(invert_attractive):
             if len(sources):
                 diff = positions[:, None, :] - sources[None]
-                r2 = (diff ** 2).sum(-1) + c.softening ** 2
-                grad += -charge * (diff / (r2 ** 1.5)[..., None]).sum(axis=1)
+                r2 = np.einsum('ijk,ijk->ij', diff, diff) + c.softening ** 2
+                grad -= charge * np.einsum('ij,ijk->ik', 1.0 / (r2 * np.sqrt(r2)), diff)
         return grad
 
     def velocities(self, positions, invert_attractive=False):
@@ -133,15 +133,25 @@ class DynamicPotentialField:
             keep = np.ones(len(self.attractive), dtype=bool)
             for column, (probes, radius) in enumerate(((free, c.deletion_radius), (contacts, c.explored_radius))):
                 if len(probes):  # a handful of probes: a dense distance matrix beats building a tree
-                    distance = np.linalg.norm(self.attractive[:, None, :] - probes[None], axis=-1)
                     own = self._own_radii[:, column]
-                    keep &= distance.min(axis=1) >= np.where(np.isfinite(own), own, radius)
+                    limit = np.where(np.isfinite(own), own, radius)
+                    keep &= _min_squared_distance(self.attractive, probes) >= limit ** 2
             self.attractive = self.attractive[keep]
             self._own_radii = self._own_radii[keep]
+        # A contact far enough from the known sources may still be too close to one inserted before it this step.
+        spacing2 = c.repulsive_spacing ** 2
+        far = _min_squared_distance(contacts, self.repulsive) >= spacing2 if len(self.repulsive) \
+            else np.ones(len(contacts), dtype=bool)
         inserted = []
-        for index, contact in enumerate(contacts):
-            if len(self.repulsive) and np.min(np.linalg.norm(self.repulsive - contact, axis=1)) < c.repulsive_spacing:
+        for index in np.flatnonzero(far):
+            if inserted and _min_squared_distance(contacts[[index]], contacts[inserted])[0] < spacing2:
                 continue
-            self.repulsive = np.vstack([self.repulsive, contact])
-            inserted.append(index)
+            inserted.append(int(index))
+        self.repulsive = np.vstack([self.repulsive, contacts[inserted]])
         return before - len(self.attractive), inserted
+
+
+def _min_squared_distance(points, probes):
+    """Per row of ``points`` (n×3), the squared distance to the nearest of ``probes`` (m×3, m > 0)."""
+    offset = points[:, None, :] - probes[None]
+    return np.einsum('ijk,ijk->ij', offset, offset).min(axis=1)

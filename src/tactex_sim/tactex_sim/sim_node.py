@@ -63,6 +63,9 @@ class SimNode(Node):
         object_collision = declare(self, 'object_collision', defaults.object_collision,
                                    "Object collision shape: 'concave' triangle mesh, 'convex' hull, or 'auto' "
                                    '(the hull when the mesh is convex: a fingertip cannot slip inside it).')
+        collision_faces = declare(self, 'collision_faces', defaults.collision_faces,
+                                  'A concave collision mesh is decimated to this many triangles (0: never).',
+                                  minimum=0, maximum=10000000)
         self._command_timeout = declare(self, 'command_timeout', 2.0,
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)
@@ -84,7 +87,7 @@ class SimNode(Node):
             raise ValueError("parameters 'object_position' (3) / 'object_orientation' (unit quaternion, 4) are malformed")
         config = PhysicsConfig(time_step=time_step, substeps=substeps, gravity=gravity, solver_iterations=solver_iterations,
                                sensor_friction=hand_friction, object_friction=object_friction,
-                               object_collision=object_collision)
+                               object_collision=object_collision, collision_faces=collision_faces)
         self._sim = HandSimulation(urdf_path, object_mesh, object_scale, object_position, object_orientation,
                                    dict(zip(home_names, home_positions)), config)
         self._joint_index = {name: i for i, name in enumerate(self._sim.joint_names)}

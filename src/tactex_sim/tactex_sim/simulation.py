@@ -5,13 +5,20 @@ body. A concave object's collision shape is its triangle mesh itself, so fingers
 a convex object's is its exact convex hull: Bullet's triangle mesh is a shell without inside, and a fingertip
 pressed hard against an edge can slip through it and then reports contacts with reversed normals (measured on
 a box turned 35 degrees: 37 % of the fingertip contacts), which a solid hull resolves outwards.
+A concave mesh of more than ``collision_faces`` triangles collides as its quadric decimation (open3d) to that
+many: Bullet tests every triangle near a link, and on the receiver (2012 triangles) the contacts made two
+thirds of the physics step; at 600 triangles the surface stays within 0.9 mm of the mesh (99 % of it within
+0.44 mm, near the sensors' 0.5 mm noise) and the step under contact takes 0.62 of the time.
 Joints are velocity-controlled with their URDF effort limits. Stepping is explicit and fixed-step, so
 the same command sequence always gives the same trajectory.
 """
 
 from dataclasses import dataclass
+from pathlib import Path
+import tempfile
 
 import numpy as np
+import open3d as o3d
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 import trimesh
@@ -30,6 +37,7 @@ class PhysicsConfig:
     object_friction: float = 0.5
     solver_iterations: int = 10
     object_collision: str = 'auto'    # 'concave' trimesh, 'convex' hull, or 'auto': the hull when the mesh is convex
+    collision_faces: int = 600        # a concave collision mesh is decimated to this many triangles (0: never)
 
 
 def object_collision_is_concave(mesh_path, mode):
@@ -46,6 +54,17 @@ def object_collision_is_concave(mesh_path, mode):
     return not (mesh.is_watertight and mesh.convex_hull.volume <= 1.005 * abs(mesh.volume))
 
 
+def decimated_mesh(mesh_path, faces, directory):
+    """Path of the mesh decimated to ``faces`` triangles (quadric error, open3d), written to ``directory``;
+    the mesh itself when it has no more than that or ``faces`` is 0."""
+    mesh = o3d.io.read_triangle_mesh(str(mesh_path)).remove_duplicated_vertices()
+    if faces <= 0 or len(mesh.triangles) <= faces:
+        return str(mesh_path)
+    path = Path(directory) / f'{Path(mesh_path).stem}-{faces}.obj'
+    o3d.io.write_triangle_mesh(str(path), mesh.simplify_quadric_decimation(faces))
+    return str(path)
+
+
 class HandSimulation:
     """The hand, the object and one fixed-step physics world."""
 
@@ -53,14 +72,17 @@ class HandSimulation:
                  initial_positions, config=PhysicsConfig()):
         self.config = config
         concave = object_collision_is_concave(object_mesh, config.object_collision)
+        self._collision_dir = tempfile.TemporaryDirectory(prefix='tactex-collision-')
+        collision_mesh = (decimated_mesh(object_mesh, config.collision_faces, self._collision_dir.name) if concave
+                          else object_mesh)
         self._client = BulletClient(connection_mode=pybullet.DIRECT)
         client = self._client
         client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
                                          deterministicOverlappingPairs=1)
         client.setGravity(0.0, 0.0, config.gravity)
         self.hand = client.loadURDF(urdf_path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=object_mesh, meshScale=[object_scale] * 3,
-                                            flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH if concave else 0)
+        shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=collision_mesh,
+                                            meshScale=[object_scale] * 3, flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH if concave else 0)
         if shape < 0:
             raise ValueError(f'PyBullet could not load the object mesh {object_mesh}')
         self.object = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,
@@ -140,8 +162,9 @@ class HandSimulation:
         return contacts
 
     def close(self):
-        """Disconnect the physics client."""
+        """Disconnect the physics client and remove the decimated collision mesh."""
         self._client.disconnect()
+        self._collision_dir.cleanup()
 
 
 class Lockstep:

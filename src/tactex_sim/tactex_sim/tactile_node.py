@@ -7,7 +7,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
-from tactex_common.conversions import cloud_to_msg, ns_from_time, point, vector3, xyz
+from tactex_common.conversions import cloud_to_msg, ns_from_time, point, vector3
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
@@ -54,19 +54,20 @@ class TactileNode(Node):
         stamp_ns = ns_from_time(msg.header.stamp)
         if self._last_stamp is not None and stamp_ns <= ns_from_time(self._last_stamp):
             return  # a repeated or stale step (e.g. transient-local history after a restart)
-        contacts = []
-        for c in msg.contacts:
-            values = [xyz(c.position_on_sensor), xyz(c.normal_on_object), xyz(c.sensor_pose.position)]
-            orientation = np.array([c.sensor_pose.orientation.x, c.sensor_pose.orientation.y,
-                                    c.sensor_pose.orientation.z, c.sensor_pose.orientation.w])
-            if c.sensor_id >= len(self._sensors) or not all(np.all(np.isfinite(v)) for v in values) \
-                    or not np.isfinite(c.normal_force):
-                self.get_logger().warn(f'dropping a malformed raw contact of sensor {c.sensor_id}',
-                                       throttle_duration_sec=2.0)
-                continue
-            contacts.append({'sensor_id': c.sensor_id, 'position_on_sensor': values[0], 'normal_on_object': values[1],
-                             'sensor_position': values[2], 'sensor_orientation': orientation,
-                             'normal_force': c.normal_force})
+        # Per raw contact: position on the sensor, object normal, sensor position and orientation, force.
+        values = np.array([(c.position_on_sensor.x, c.position_on_sensor.y, c.position_on_sensor.z,
+                            c.normal_on_object.x, c.normal_on_object.y, c.normal_on_object.z,
+                            c.sensor_pose.position.x, c.sensor_pose.position.y, c.sensor_pose.position.z,
+                            c.sensor_pose.orientation.x, c.sensor_pose.orientation.y, c.sensor_pose.orientation.z,
+                            c.sensor_pose.orientation.w, c.normal_force) for c in msg.contacts],
+                          dtype=float).reshape(-1, 14)
+        sensor_ids = np.array([c.sensor_id for c in msg.contacts], dtype=int)
+        valid = np.all(np.isfinite(values), axis=1) & (sensor_ids < len(self._sensors))
+        for sensor_id in sensor_ids[~valid]:
+            self.get_logger().warn(f'dropping a malformed raw contact of sensor {sensor_id}', throttle_duration_sec=2.0)
+        contacts = [{'sensor_id': int(sensor_ids[i]), 'position_on_sensor': v[0:3], 'normal_on_object': v[3:6],
+                     'sensor_position': v[6:9], 'sensor_orientation': v[9:13], 'normal_force': float(v[13])}
+                    for i, v in enumerate(values) if valid[i]]
         rng = np.random.default_rng([self._seed, stamp_ns])
         readings = read_sensors(self._sensors, contacts, self._force_threshold, self._position_noise, rng,
                                 self._normal_source)

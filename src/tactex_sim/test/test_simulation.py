@@ -1,12 +1,14 @@
-"""The simulator's choice of object collision shape, that contacts lie on the object's true surface, and the
-lockstep order of stepping and publishing."""
+"""The simulator's choice of object collision shape and its decimation, that contacts lie on the object's true
+surface, and the lockstep order of stepping and publishing."""
 
 import numpy as np
 import pytest
+import trimesh
 
 from tactex_sim.objects import resolve_object
 from tactex_sim.hand_description import default_urdf_path
-from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig, object_collision_is_concave
+from tactex_sim.simulation import (HandSimulation, Lockstep, PhysicsConfig, decimated_mesh,
+                                   object_collision_is_concave)
 
 
 def test_auto_collision_takes_the_hull_of_a_convex_mesh_and_the_triangles_of_a_concave_one():
@@ -20,6 +22,18 @@ def test_auto_collision_takes_the_hull_of_a_convex_mesh_and_the_triangles_of_a_c
 def test_an_unknown_collision_mode_is_named():
     with pytest.raises(ValueError, match="'hull'"):
         object_collision_is_concave(resolve_object('box').mesh_path, 'hull')
+
+
+def test_a_concave_mesh_collides_as_its_decimation_within_a_millimetre_of_it(tmp_path):
+    original_path = resolve_object('receiver').mesh_path
+    original = trimesh.load(original_path, force='mesh')
+    decimated = trimesh.load(decimated_mesh(original_path, 600, tmp_path), force='mesh')
+    assert len(decimated.faces) <= 600 < len(original.faces) and decimated.is_watertight
+    samples, _ = trimesh.sample.sample_surface(original, 5000, seed=0)
+    assert np.max(np.abs(trimesh.proximity.signed_distance(decimated, samples))) < 1e-3
+    # A mesh with fewer triangles, or a count of 0, is used as it is.
+    assert decimated_mesh(original_path, 5000, tmp_path) == str(original_path)
+    assert decimated_mesh(original_path, 0, tmp_path) == str(original_path)
 
 
 @pytest.mark.parametrize('mode', ['auto', 'concave'])
