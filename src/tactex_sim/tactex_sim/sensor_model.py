@@ -95,30 +95,53 @@ def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal
     return readings
 
 
-class OrientedPointSet:
-    """Accumulated contacts, de-duplicated on a voxel grid: the first reading in a voxel is kept.
+POINT_FILTERS = ('min_distance', 'voxel')
 
-    Keeping the first (not an average) makes the set independent of how long a finger rests in a voxel
+# Offsets of a hash cell's 27 neighbourhood: a point closer than one cell edge lies in one of them.
+_NEIGHBOUR_CELLS = [(x, y, z) for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)]
+
+
+class OrientedPointSet:
+    """Accumulated contacts, de-duplicated in arrival order; the first reading of a place is kept.
+
+    ``min_distance`` (default) keeps a reading when no kept point lies closer than ``spacing``: kept points are
+    at least that far apart, and their nearest-neighbour distances vary only as far as the exploration leaves
+    gaps (a Poisson-disk-like set). ``voxel`` keeps the first reading per voxel of edge ``spacing``: two points
+    of neighbouring voxels can be arbitrarily close, so the set's density varies by the grid alone (receiver,
+    180 s, seeds 1-3, from the same readings: median coefficient of variation of the nearest-neighbour
+    distances 0.52 with 3 mm voxels, 0.26 with a 2 mm minimum distance; coverage@5mm 0.749 and 0.748).
+    Keeping the first (not an average) makes the set independent of how long a finger rests in one place
     and keeps runs bit-for-bit reproducible.
     """
 
-    def __init__(self, voxel_size):
-        if not voxel_size > 0:
-            raise ValueError(f'voxel_size must be > 0, got {voxel_size}')
-        self.voxel_size = float(voxel_size)
-        self._voxels = set()
+    def __init__(self, spacing, method='min_distance'):
+        if not spacing > 0:
+            raise ValueError(f'point spacing must be > 0, got {spacing}')
+        if method not in POINT_FILTERS:
+            raise ValueError(f"point filter must be one of {', '.join(POINT_FILTERS)}, got '{method}'")
+        self.spacing = float(spacing)
+        self.method = method
+        self._cells = {}   # hash cell (edge: spacing) -> positions of the kept points in it
         self._points, self._normals, self._stamps, self._sensor_ids = [], [], [], []
 
     def __len__(self):
         return len(self._points)
 
     def add(self, position, normal, stamp, sensor_id):
-        """Add one reading; return True when it fell into a new voxel."""
-        key = tuple(np.floor(np.asarray(position) / self.voxel_size).astype(np.int64))
-        if key in self._voxels:
-            return False
-        self._voxels.add(key)
-        self._points.append(np.asarray(position, dtype=float))
+        """Add one reading; return True when it was kept."""
+        position = np.asarray(position, dtype=float)
+        cell = tuple(np.floor(position / self.spacing).astype(np.int64).tolist())
+        if self.method == 'voxel':
+            if cell in self._cells:
+                return False
+        else:
+            limit = self.spacing ** 2
+            for dx, dy, dz in _NEIGHBOUR_CELLS:
+                for kept in self._cells.get((cell[0] + dx, cell[1] + dy, cell[2] + dz), ()):
+                    if float(np.sum((kept - position) ** 2)) < limit:
+                        return False
+        self._cells.setdefault(cell, []).append(position)
+        self._points.append(position)
         self._normals.append(np.asarray(normal, dtype=float))
         self._stamps.append(float(stamp))
         self._sensor_ids.append(int(sensor_id))

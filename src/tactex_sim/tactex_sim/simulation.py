@@ -81,8 +81,8 @@ class HandSimulation:
                                          deterministicOverlappingPairs=1)
         client.setGravity(0.0, 0.0, config.gravity)
         self.hand = client.loadURDF(urdf_path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=collision_mesh,
-                                            meshScale=[object_scale] * 3, flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH if concave else 0)
+        shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=collision_mesh, meshScale=[object_scale] * 3,
+                                            flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH if concave else 0)
         if shape < 0:
             raise ValueError(f'PyBullet could not load the object mesh {object_mesh}')
         self.object = client.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=shape,

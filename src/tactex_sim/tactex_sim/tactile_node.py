@@ -12,7 +12,7 @@ from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import ExplorationStatus, RawContactArray, TactileContact, TactileContactArray
-from tactex_sim.sensor_model import OrientedPointSet, read_sensors, sensors_from_urdf
+from tactex_sim.sensor_model import POINT_FILTERS, OrientedPointSet, read_sensors, sensors_from_urdf
 
 
 class TactileNode(Node):
@@ -28,8 +28,12 @@ class TactileNode(Node):
         self._normal_source = declare(self, 'normal_source', 'sensor',
                                       "'sensor': normal estimated from the sensor geometry (paper); "
                                       "'true': simulator normals, for ablation.")
-        voxel_size = declare(self, 'voxel_size', 0.003, 'Edge of the de-duplication voxel [m].',
-                             minimum=1e-5, maximum=0.1)
+        point_spacing = declare(self, 'point_spacing', 0.002,
+                                'The point set keeps readings at least this far apart (point_filter '
+                                "'min_distance') or the first per voxel of this edge ('voxel') [m].",
+                                minimum=1e-5, maximum=0.1)
+        point_filter = declare(self, 'point_filter', 'min_distance',
+                               f"De-duplication of the point set: {', '.join(POINT_FILTERS)}.")
         self._seed = declare(self, 'seed', 0, 'Seed of the sensor noise (combined with the step time).',
                              minimum=0, maximum=2**31 - 1)
         self._cloud_period_ns = round(1e9 * declare(self, 'cloud_publish_period', 0.5,
@@ -41,7 +45,10 @@ class TactileNode(Node):
         if not urdf_path:
             raise ValueError("parameter 'urdf_path' is empty")
         self._sensors = sensors_from_urdf(Path(urdf_path).read_text())
-        self._points = OrientedPointSet(voxel_size)
+        if point_filter not in POINT_FILTERS:
+            raise ValueError(f"parameter 'point_filter' must be one of {', '.join(POINT_FILTERS)}, "
+                             f"got '{point_filter}'")
+        self._points = OrientedPointSet(point_spacing, point_filter)
         self._last_stamp = None
         self._last_cloud_ns = None
         self._cloud_pub = self.create_publisher(PointCloud2, 'contact_cloud', LOCKSTEP)

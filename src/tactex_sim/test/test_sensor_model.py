@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from tactex_sim.sensor_model import OrientedPointSet, SensorGeometry, read_sensors, rotation_z_axis, sensors_from_urdf
 
@@ -53,14 +54,29 @@ def test_force_threshold_location_weighting_and_noise():
     assert abs(np.std(np.array(noisy)[:, 0]) - 0.001) < 0.0002
 
 
-def test_point_set_keeps_the_first_reading_per_voxel():
+def test_point_set_keeps_readings_a_minimum_distance_apart_in_arrival_order():
     points = OrientedPointSet(0.01)
+    assert points.add([0.0, 0.0, 0.0], [0, 0, 1], 0.0, 0)
+    assert not points.add([0.009, 0.002, 0.003], [1, 0, 0], 1.0, 1)   # 9.7 mm from the first
+    assert points.add([0.011, 0.0, 0.0], [1, 0, 0], 2.0, 1)           # another voxel would not matter
+    assert not points.add([0.0205, 0.0, 0.0], [1, 0, 0], 3.0, 2)      # 9.5 mm from the last, across a cell edge
+    assert points.add([-0.0101, 0.0, 0.0], [0, 1, 0], 4.0, 3)
+    p, n, stamps, ids = points.arrays()
+    assert len(points) == 3 and stamps.tolist() == [0.0, 2.0, 4.0] and ids.tolist() == [0, 1, 3]
+    distances = np.linalg.norm(p[:, None] - p[None], axis=-1)
+    assert np.min(distances[np.triu_indices(3, 1)]) >= 0.01
+
+
+def test_point_set_keeps_the_first_reading_per_voxel():
+    points = OrientedPointSet(0.01, 'voxel')
     assert points.add([0.001, 0.001, 0.001], [0, 0, 1], 0.0, 0)
     assert not points.add([0.009, 0.002, 0.003], [1, 0, 0], 1.0, 1)
     assert points.add([0.011, 0.0, 0.0], [1, 0, 0], 2.0, 1)
     p, n, stamps, ids = points.arrays()
     assert len(points) == 2 and stamps.tolist() == [0.0, 2.0] and ids.tolist() == [0, 1]
     np.testing.assert_allclose(n[0], [0, 0, 1])
+    with pytest.raises(ValueError, match="'grid'"):
+        OrientedPointSet(0.01, 'grid')
 
 
 def test_estimated_normals_agree_with_the_simulator_on_a_real_contact(touch_box_top):
