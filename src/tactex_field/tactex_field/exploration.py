@@ -107,7 +107,6 @@ class Exploration:
         self.coverage = 0.0
         self._progress = 0
         self._inserted = 0
-        self._repulsive_normals = np.zeros((0, 3))   # the contact normal of each repulsive source
         self._viewpoint = 0
         self._next_refine = config.refine_period
         self._target = None
@@ -141,9 +140,7 @@ class Exploration:
         t = self.elapsed_ns(stamp_ns) / 1e9
         self.steps += 1
         self.contact_readings += len(contact_positions)
-        deleted, inserted = self.field.observe(rcp_positions, rcp_in_contact, contact_positions)
-        if len(inserted):
-            self._repulsive_normals = np.vstack([self._repulsive_normals, np.asarray(contact_normals)[inserted]])
+        deleted, inserted = self.field.observe(rcp_positions, rcp_in_contact, contact_positions, contact_normals)
         self._progress += deleted + len(inserted)
         self._inserted += len(inserted)
         if self._isolated:
@@ -174,7 +171,7 @@ class Exploration:
     def _triangulation(self):
         """The refinement's triangulation of the repulsive sources (``refine_method``)."""
         if self.config.refine_method == 'ball_pivoting':
-            return surface_triangles(self.field.repulsive, self._repulsive_normals, self.config.pivot_radii)
+            return surface_triangles(self.field.repulsive, self.field.repulsive_normals, self.config.pivot_radii)
         return hull_triangles(self.field.repulsive)
 
     def _narrow_radii(self):

@@ -80,6 +80,7 @@ class DynamicPotentialField:
         # Per attractive source: its own deletion and explored radius (columns), NaN for the configured ones.
         self._own_radii = np.full((len(self.attractive), 2), np.nan)
         self.repulsive = np.zeros((0, 3))
+        self.repulsive_normals = np.zeros((0, 3))   # the sensed outward normal of each repulsive source
 
     def _charged_sources(self, invert_attractive):
         c = self.config
@@ -122,9 +123,10 @@ class DynamicPotentialField:
         own = [np.nan if radius is None else float(radius) for radius in (deletion_radius, explored_radius)]
         self._own_radii = np.vstack([self._own_radii, np.tile(own, (len(positions), 1))])
 
-    def observe(self, rcp_positions, rcp_in_contact, contact_positions):
+    def observe(self, rcp_positions, rcp_in_contact, contact_positions, contact_normals=None):
         """Apply the update rules for one step; return (number of attractive deleted, indices of the contacts
-        that became repulsive sources)."""
+        that became repulsive sources). ``contact_normals`` (one per contact) are kept with the new sources in
+        ``repulsive_normals`` (zeros when not given)."""
         c = self.config
         before = len(self.attractive)
         free = np.asarray(rcp_positions, dtype=float).reshape(-1, 3)[~np.asarray(rcp_in_contact, dtype=bool)]
@@ -148,6 +150,9 @@ class DynamicPotentialField:
                 continue
             inserted.append(int(index))
         self.repulsive = np.vstack([self.repulsive, contacts[inserted]])
+        normals = np.zeros_like(contacts) if contact_normals is None else \
+            np.asarray(contact_normals, dtype=float).reshape(-1, 3)
+        self.repulsive_normals = np.vstack([self.repulsive_normals, normals[inserted]])
         return before - len(self.attractive), inserted
 
 

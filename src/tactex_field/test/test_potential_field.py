@@ -57,6 +57,17 @@ def test_sources_passed_without_contact_are_deleted_and_contacts_insert_repulsiv
     assert len(field.repulsive) == 1
 
 
+def test_repulsive_sources_keep_the_normals_of_their_contacts():
+    field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig(repulsive_spacing=0.004))
+    _, inserted = field.observe(np.zeros((0, 3)), np.zeros(0, bool), [[0, 0, 0], [0.001, 0, 0], [0.01, 0, 0]],
+                                [[0, 0, 1.0], [0, 1.0, 0], [1.0, 0, 0]])
+    assert inserted == [0, 2]
+    np.testing.assert_allclose(field.repulsive_normals, [[0, 0, 1.0], [1.0, 0, 0]])
+    field.observe(np.zeros((0, 3)), np.zeros(0, bool), [[0.02, 0, 0]])   # no normals given: zeros
+    np.testing.assert_allclose(field.repulsive_normals[-1], [0, 0, 0])
+    assert len(field.repulsive_normals) == len(field.repulsive) == 3
+
+
 def test_a_source_with_its_own_radius_outlives_the_configured_ones():
     field = DynamicPotentialField([[0.0, 0, 0]], FieldConfig(deletion_radius=0.015, explored_radius=0.01))
     field.add_attractive([[0.1, 0, 0]], deletion_radius=0.005, explored_radius=0.005)
