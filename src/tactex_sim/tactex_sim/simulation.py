@@ -35,7 +35,10 @@ class PhysicsConfig:
     gravity: float = -9.81            # world z gravity [m/s^2]
     sensor_friction: float = 0.3      # lateral friction of the hand's links (low: fingertips slide)
     object_friction: float = 0.5
-    solver_iterations: int = 10
+    # The joints' velocity motors are constraints of Bullet's iterative solver, along a chain from 0.5 kg arm
+    # links to 2 g sensors: at 10 iterations they did not converge and the fingers went their own way under
+    # gravity (free-space tracking error 1.8 of the commanded joint velocities; 30: 0.43, 50: 0.11).
+    solver_iterations: int = 50
     object_collision: str = 'auto'    # 'concave' trimesh, 'convex' hull, or 'auto': the hull when the mesh is convex
     collision_faces: int = 600        # a concave collision mesh is decimated to this many triangles (0: never)
 

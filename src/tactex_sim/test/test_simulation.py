@@ -1,5 +1,7 @@
 """The simulator's choice of object collision shape and its decimation, that contacts lie on the object's true
-surface, and the lockstep order of stepping and publishing."""
+surface, the lockstep order of stepping and publishing, and that the joints follow their commands."""
+
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -67,3 +69,38 @@ def test_a_command_shows_in_the_next_published_state_or_one_step_later_when_pipe
         sim.close()
     moved = np.diff(published) > 1e-3     # between consecutive published states
     assert moved.tolist() == ([False, True, False] if pipelined else [True, False, False])
+
+
+def _free_space_tracking_error(config):
+    """Relative error of the joints' realised velocities against smooth commanded ones, the hand in free space
+    (the object 5 m away): every joint swings sinusoidally about the middle of its range for 2 s."""
+    joints = {joint.get('name'): joint.find('limit') for joint in ET.parse(default_urdf_path()).iter('joint')
+              if joint.get('type') in ('revolute', 'prismatic')}
+    limits = np.clip([(float(limit.get('lower')), float(limit.get('upper'))) for limit in joints.values()], -1.0, 1.0)
+    middle, amplitude = limits.mean(axis=1), 0.3 * np.ptp(limits, axis=1)
+    phase = np.random.default_rng(0).uniform(0.0, 2.0 * np.pi, len(joints))
+    omega = 2.0 * np.pi / 2.0
+    start = dict(zip(joints, middle + amplitude * np.sin(phase)))
+    box = resolve_object('box')
+    sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, (0.0, 0.0, 5.0), box.orientation, start,
+                         config)
+    order = [list(joints).index(name) for name in sim.joint_names]
+    commanded, realised = [], []
+    try:
+        for k in range(int(2.0 / sim.control_period)):
+            velocities = (amplitude * omega * np.cos(omega * k * sim.control_period + phase))[order]
+            before = sim.joint_state()[0]
+            sim.command(velocities)
+            sim.step()
+            commanded.append(velocities)
+            realised.append((sim.joint_state()[0] - before) / sim.control_period)
+    finally:
+        sim.close()
+    return np.linalg.norm(np.subtract(realised, commanded)) / np.linalg.norm(commanded)
+
+
+def test_the_joints_follow_their_velocity_commands_in_free_space():
+    """The velocity motors of the 26-joint chain (3 kg arm to 2 g sensors) are constraints of Bullet's iterative
+    solver; with too few iterations they do not converge and the fingers go their own way under gravity."""
+    assert _free_space_tracking_error(PhysicsConfig()) < 0.3
+    assert _free_space_tracking_error(PhysicsConfig(solver_iterations=10)) > 0.5
