@@ -4,7 +4,7 @@
   ros__parameters:
     time_step: 0.02           # physics step [s]
     substeps: 2               # physics steps per 40 ms control step
-    solver_iterations: 50     # fewer leave the joint motors unconverged: fingers ignore their commands
+    solver_iterations: 50     # fewer leave the joint motors unconverged: fingers barely follow commands
     gravity: -9.81
     hand_friction: 0.3
     object_friction: 0.5

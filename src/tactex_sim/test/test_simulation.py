@@ -100,7 +100,7 @@ def _free_space_tracking_error(config):
 
 
 def test_the_joints_follow_their_velocity_commands_in_free_space():
-    """The velocity motors of the 26-joint chain (3 kg arm to 2 g sensors) are constraints of Bullet's iterative
-    solver; with too few iterations they do not converge and the fingers go their own way under gravity."""
+    """The velocity motors of the 26-joint chain (0.5 kg arm links to 2 g sensors) are constraints of Bullet's
+    iterative solver; with too few iterations they do not converge and the fingers go their own way under gravity."""
     assert _free_space_tracking_error(PhysicsConfig()) < 0.3
     assert _free_space_tracking_error(PhysicsConfig(solver_iterations=10)) > 0.5
