@@ -84,11 +84,12 @@ def _free_space_tracking_error(config):
     box = resolve_object('box')
     sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, (0.0, 0.0, 5.0), box.orientation, start,
                          config)
-    order = [list(joints).index(name) for name in sim.joint_names]
+    order = [list(joints).index(name) for name in sim.joint_names]  # the URDF's joint order to the simulator's
+    amplitude, phase = amplitude[order], phase[order]
     commanded, realised = [], []
     try:
         for k in range(int(2.0 / sim.control_period)):
-            velocities = (amplitude * omega * np.cos(omega * k * sim.control_period + phase))[order]
+            velocities = amplitude * omega * np.cos(omega * k * sim.control_period + phase)
             before = sim.joint_state()[0]
             sim.command(velocities)
             sim.step()
