@@ -18,8 +18,8 @@ import numpy as np
 
 from tactex_field.potential_field import DynamicPotentialField, ObjectEstimate, grid_sources, tangential
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
-from tactex_field.refinement import (coverage_estimate, cube_corners, hull_triangles, largest_face_centres,
-                                    surface_triangles)
+from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_points, hull_triangles,
+                                     largest_face_centres, surface_triangles)
 
 STRATEGIES = ('dpf', 'dpf+refine', 'random')
 
@@ -48,6 +48,10 @@ class ExplorationConfig:
     viewpoint_radius_scale: float = 0.7
     refine_period: float = 2.0
     refine_faces: int = 10
+    # Beyond the paper: each ball-pivoting triangulation also adds sources this far beyond the open edges of
+    # the explored surface (its frontier), where the surface would continue (count per triangulation; 0: off).
+    frontier_sources: int = 10
+    frontier_step: float = 0.008
     # The paper's triangulation of the point set: 'ball_pivoting' (the surface) or 'hull' (refinement module).
     # Receiver, 180 s, seeds 1-3, coverage@5mm: hull 0.618 / 0.612 / 0.572; ball pivoting with the field's radii
     # 0.636 / 0.666 / 0.557, with the refined radii below 0.703 / 0.755 / 0.599 (20 faces: 0.664 / 0.739 / 0.463).
@@ -150,7 +154,12 @@ class Exploration:
             self._next_refine += self.config.refine_period
             self.coverage = coverage_estimate(self.field.repulsive, self.config.coverage_radius, self._rng)
             if self._refine:
-                self.field.add_attractive(largest_face_centres(self._triangulation(), self.config.refine_faces),
+                triangles = self._triangulation()
+                targets = [largest_face_centres(triangles, self.config.refine_faces)]
+                if self.config.frontier_sources and self.config.refine_method == 'ball_pivoting':
+                    targets.append(frontier_points(triangles, self.config.frontier_step, self.config.frontier_sources,
+                                                   self.field.repulsive, self.config.refined_radius))
+                self.field.add_attractive(np.vstack(targets),
                                           deletion_radius=self.config.refined_free_radius or None,
                                           explored_radius=self.config.refined_radius or None)
         if self.strategy == 'random':

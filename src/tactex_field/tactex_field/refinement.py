@@ -57,6 +57,51 @@ def largest_face_centres(triangles, count):
     return triangles[order].mean(axis=1)
 
 
+def frontier_points(triangles, step, count, contacts, explored_radius):
+    """Up to ``count`` points ``step`` [m] beyond the boundary of the triangulated surface (m×3×3 triangles).
+
+    A boundary edge belongs to one triangle only: the explored surface ends there. Its point lies in the
+    triangle's plane, across the edge from the triangle's third vertex, where the surface would continue.
+    Points within ``explored_radius`` of a contact (n×3) are dropped, and of two closer than ``step`` only the
+    one of the longer edge is kept; the longest edges come first (the sparsest part of the frontier).
+    """
+    triangles = np.asarray(triangles, dtype=float).reshape(-1, 3, 3)
+    if not len(triangles) or count <= 0:
+        return np.zeros((0, 3))
+    # Vertex ids from the coordinates (each vertex's rows are exact copies), viewed as one opaque value each:
+    # several times faster than np.unique(axis=0).
+    vertices = np.ascontiguousarray(triangles.reshape(-1, 3)).view(np.dtype((np.void, 24))).ravel()
+    ids = np.unique(vertices, return_inverse=True)[1].reshape(-1, 3).astype(np.int64)
+    corner = np.array([[0, 1, 2], [1, 2, 0], [2, 0, 1]])   # edge (first, second) and the opposite vertex
+    edges = np.sort(ids[:, corner[:, :2]], axis=2).reshape(-1, 2)
+    _, inverse, counts = np.unique(edges[:, 0] * (ids.max() + 1) + edges[:, 1], return_inverse=True,
+                                   return_counts=True)
+    boundary = np.flatnonzero(counts[inverse] == 1)
+    triangle, side = np.divmod(boundary, 3)
+    a, b, c = (triangles[triangle, corner[side, k]] for k in range(3))
+    along = b - a
+    length = np.linalg.norm(along, axis=1)
+    along /= np.maximum(length, 1e-12)[:, None]
+    middle = (a + b) / 2.0
+    away = middle - c
+    away -= np.einsum('ij,ij->i', away, along)[:, None] * along
+    norm = np.linalg.norm(away, axis=1)
+    valid = norm > 1e-9
+    points = middle[valid] + step * away[valid] / norm[valid, None]
+    length = length[valid]
+    contacts = np.asarray(contacts, dtype=float).reshape(-1, 3)
+    if len(contacts) and len(points):
+        distance, _ = cKDTree(contacts).query(points)
+        points, length = points[distance >= explored_radius], length[distance >= explored_radius]
+    chosen = []
+    for index in np.argsort(-length, kind='stable'):
+        if all(np.linalg.norm(points[index] - points[j]) >= step for j in chosen):
+            chosen.append(index)
+            if len(chosen) == count:
+                break
+    return points[chosen].reshape(-1, 3)
+
+
 def coverage_estimate(points, radius, rng, samples=2000):
     """Share of the contact hull's surface within ``radius`` of a contact: the coverage metric, measured
     against the hull instead of the (unknown) true surface. Area-uniform samples drawn with ``rng``."""

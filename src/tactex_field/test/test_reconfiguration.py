@@ -4,8 +4,8 @@ import pytest
 from tactex_field.exploration import Exploration, ExplorationConfig
 from tactex_field.potential_field import DynamicPotentialField, FieldConfig, ObjectEstimate
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
-from tactex_field.refinement import (coverage_estimate, cube_corners, hull_triangles, largest_face_centres,
-                                    surface_triangles)
+from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_points, hull_triangles,
+                                    largest_face_centres, surface_triangles)
 
 
 def test_observer_waits_for_the_window_then_escalates_after_ineffective_small_reconfigurations():
@@ -134,6 +134,26 @@ def test_ball_pivoting_finds_the_strip_between_two_sweeps_that_the_hull_cannot()
     assert len(centres) == 10
     assert np.all((centres[:, 0] > 0.02) & (centres[:, 0] < 0.032)), 'every new source lies in the strip'
     assert surface_triangles(points[:2], normals[:2], (0.006,)).shape == (0, 3, 3)
+
+
+def test_frontier_sources_lie_beyond_the_edge_of_the_explored_surface_where_it_would_continue():
+    # Contacts on a 4 mm grid over the part x < 30 mm of a flat face; the face goes on beyond.
+    x, y = np.meshgrid(np.arange(0.0, 0.0301, 0.004), np.arange(0.0, 0.0601, 0.004))
+    points = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
+    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    step = 0.008
+    frontier = frontier_points(surface_triangles(points, normals, (0.006, 0.012)), step, 6, points, 0.005)
+    assert len(frontier) == 6
+    np.testing.assert_allclose(frontier[:, 2], 0.0, atol=1e-12)  # in the plane of the surface
+    outside = (frontier[:, 0] > 0.03) | (frontier[:, 0] < 0.0) | (frontier[:, 1] > 0.06) | (frontier[:, 1] < 0.0)
+    assert np.all(outside), 'every source lies beyond the explored patch'
+    distance = np.linalg.norm(frontier[:, None, :2] - points[None, :, :2], axis=2).min(axis=1)
+    assert np.all(distance >= 0.005) and np.all(distance <= np.hypot(step, 0.002) + 1e-9)  # 8 mm past mid-edge
+    assert np.min(np.linalg.norm(frontier[:, None] - frontier[None], axis=2) + np.eye(6)) >= step
+    assert frontier_points(np.zeros((0, 3, 3)), step, 6, points, 0.005).shape == (0, 3)
+    # once contacts cover the ring the frontier points are in, none of those points is offered again
+    assert not np.any(np.isin(frontier_points(surface_triangles(points, normals, (0.006, 0.012)), step, 6,
+                                              np.vstack([points, frontier]), 0.005), frontier).all(axis=1))
 
 
 def test_isolated_contact_gets_the_charges_in_front_of_it_and_a_neighbour_does_not():
