@@ -5,7 +5,8 @@ Strategies:
 - ``dpf+refine``: ``dpf`` plus the paper's improvements: attractive sources at the centres of the largest
   faces of a periodic triangulation, and cubically arranged attractive charges around every isolated contact
   (the corners in front of the touched surface); and, beyond the paper, large reconfigurations that move the
-  hand on to the next viewpoint around the object, also when the exploration stalls (``reconfiguration``).
+  hand on to the next viewpoint around the object, also when the exploration stalls (``reconfiguration``),
+  and optionally sources just beyond the open edges of the triangulated surface (``frontier_sources``).
 - ``random``: the baseline: all RCPs head for one random target in the exploration space at a time (same
   hand, controller, speed limit and budget); a new target when an RCP reaches it, touches the object, or
   after a timeout.
@@ -48,9 +49,12 @@ class ExplorationConfig:
     viewpoint_radius_scale: float = 0.7
     refine_period: float = 2.0
     refine_faces: int = 10
-    # Beyond the paper: each ball-pivoting triangulation also adds sources this far beyond the open edges of
-    # the explored surface (its frontier), where the surface would continue (count per triangulation; 0: off).
-    frontier_sources: int = 10
+    # Beyond the paper, off by default: each ball-pivoting triangulation also adds sources this far beyond the
+    # open edges of the explored surface (its frontier), where the surface would continue (count per
+    # triangulation). 10 sources at 8 mm: more contacts on every run, but coverage@5mm at 180 s (seeds 1-3)
+    # receiver 0.706 / 0.834 / 0.532, cylinder 0.747 / 0.723 / 0.574 vs 0.753 / 0.782 / 0.646 and 0.887 /
+    # 0.802 / 0.739 without (README, Frontier sources).
+    frontier_sources: int = 0
     frontier_step: float = 0.008
     # The paper's triangulation of the point set: 'ball_pivoting' (the surface) or 'hull' (refinement module).
     # Receiver, 180 s, seeds 1-3, coverage@5mm: hull 0.618 / 0.612 / 0.572; ball pivoting with the field's radii

@@ -9,7 +9,8 @@ dense and large over gaps, so the centres of the largest faces are where explora
 - ``ball_pivoting``: the surface triangulation of the oriented contacts by ball pivoting (Bernardini et al.,
   open3d) with the given ball radii. Its faces follow the surface, so the largest span the strips left
   between neighbouring sweeps (up to twice the largest radius wide); wider holes stay open and are the grid's
-  to fill. A few milliseconds for a few hundred contacts.
+  to fill. A few milliseconds for a few hundred contacts. Its open edges are the frontier of the explored
+  surface: ``frontier_points`` are where that surface would continue.
 """
 
 import numpy as np
