@@ -156,6 +156,28 @@ def test_frontier_sources_lie_beyond_the_edge_of_the_explored_surface_where_it_w
                                               np.vstack([points, frontier]), 0.005), frontier).all(axis=1))
 
 
+def test_the_frontier_option_adds_its_sources_at_each_triangulation_and_is_off_by_default():
+    x, y = np.meshgrid(np.arange(0.0, 0.0301, 0.004), np.arange(0.0, 0.0601, 0.004))
+    patch = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
+    up = np.tile([0.0, 0.0, 1.0], (len(patch), 1))
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    added = {}
+    for count in (0, 4):
+        config = ExplorationConfig(frontier_sources=count, refine_period=0.04, isolated_contacts=False)
+        run = Exploration(estimate, 10**12, 0, 'dpf+refine', FieldConfig(), config)
+        run.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
+        run.step(0, np.full((1, 3), 1.0), [0.0], 0.0, [False], np.zeros((1, 3)), patch, up)
+        run.step(40_000_000, np.full((1, 3), 1.0), [0.0], 0.0, [False], np.zeros((1, 3)), np.zeros((0, 3)),
+                 np.zeros((0, 3)))  # the first triangulation
+        added[count] = run.field.attractive
+    assert ExplorationConfig().frontier_sources == 0
+    contacts = run.field.repulsive  # the patch, thinned to the repulsive spacing
+    triangles = surface_triangles(contacts, run.field.repulsive_normals, config.pivot_radii)
+    expected = frontier_points(triangles, config.frontier_step, 4, contacts, config.refined_radius)
+    assert len(added[0]) == 10 and len(added[4]) == 10 + 4  # the face centres, then the frontier
+    np.testing.assert_allclose(added[4][len(added[0]):], expected)
+
+
 def test_isolated_contact_gets_the_charges_in_front_of_it_and_a_neighbour_does_not():
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
     run = Exploration(estimate, 10**12, 0, 'dpf+refine', FieldConfig(), ExplorationConfig(refine_period=1e9))
