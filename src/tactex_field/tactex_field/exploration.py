@@ -52,7 +52,7 @@ class ExplorationConfig:
     # Beyond the paper, off by default: each ball-pivoting triangulation also adds sources this far beyond the
     # open edges of the explored surface (its frontier), where the surface would continue (count per
     # triangulation). 10 sources at 8 mm: more contacts on every run, but coverage@5mm at 180 s (seeds 1-3)
-    # receiver 0.706 / 0.834 / 0.532, cylinder 0.747 / 0.723 / 0.574 vs 0.753 / 0.782 / 0.646 and 0.887 /
+    # receiver 0.706 / 0.834 / 0.532, cylinder 0.747 / 0.723 / 0.574 vs 0.753 / 0.782 / 0.647 and 0.887 /
     # 0.802 / 0.739 without (README, Frontier sources).
     frontier_sources: int = 0
     frontier_step: float = 0.008
