@@ -92,8 +92,8 @@ def frontier_points(triangles, step, count, contacts, explored_radius):
     length = length[valid]
     contacts = np.asarray(contacts, dtype=float).reshape(-1, 3)
     if len(contacts) and len(points):
-        distance, _ = cKDTree(contacts).query(points)
-        points, length = points[distance >= explored_radius], length[distance >= explored_radius]
+        unexplored = cKDTree(contacts).query(points)[0] >= explored_radius
+        points, length = points[unexplored], length[unexplored]
     chosen = []
     for index in np.argsort(-length, kind='stable'):
         if all(np.linalg.norm(points[index] - points[j]) >= step for j in chosen):

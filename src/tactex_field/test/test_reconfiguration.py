@@ -136,11 +136,15 @@ def test_ball_pivoting_finds_the_strip_between_two_sweeps_that_the_hull_cannot()
     assert surface_triangles(points[:2], normals[:2], (0.006,)).shape == (0, 3, 3)
 
 
-def test_frontier_sources_lie_beyond_the_edge_of_the_explored_surface_where_it_would_continue():
-    # Contacts on a 4 mm grid over the part x < 30 mm of a flat face; the face goes on beyond.
+def _explored_patch():
+    """Contacts on a 4 mm grid over 30 x 60 mm of a flat face (outward normal +z) that goes on beyond."""
     x, y = np.meshgrid(np.arange(0.0, 0.0301, 0.004), np.arange(0.0, 0.0601, 0.004))
     points = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
-    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    return points, np.tile([0.0, 0.0, 1.0], (len(points), 1))
+
+
+def test_frontier_sources_lie_beyond_the_edge_of_the_explored_surface_where_it_would_continue():
+    points, normals = _explored_patch()
     step = 0.008
     frontier = frontier_points(surface_triangles(points, normals, (0.006, 0.012)), step, 6, points, 0.005)
     assert len(frontier) == 6
@@ -157,9 +161,7 @@ def test_frontier_sources_lie_beyond_the_edge_of_the_explored_surface_where_it_w
 
 
 def test_the_frontier_option_adds_its_sources_at_each_triangulation_and_is_off_by_default():
-    x, y = np.meshgrid(np.arange(0.0, 0.0301, 0.004), np.arange(0.0, 0.0601, 0.004))
-    patch = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
-    up = np.tile([0.0, 0.0, 1.0], (len(patch), 1))
+    patch, up = _explored_patch()
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
     added = {}
     for count in (0, 4):
