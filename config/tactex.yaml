@@ -1,5 +1,13 @@
 # Default parameters of the tactex graph, keyed by node name (any namespace). The orchestrator passes this
 # file to every node, then a run file with the run's own values (URDF, object, seed, start pose).
+/**/orchestrator:
+  ros__parameters:
+    # The run's object estimate: the true bounding box with seeded noise, the stand-in for a camera. The start
+    # posture, the viewpoints and the field's sources all come from it.
+    estimate_position_noise: 0.01     # [m], std. dev. per axis
+    estimate_orientation_noise: 0.05  # [rad], rotation about a random axis
+    estimate_size_noise: 0.1          # relative, per axis
+
 /**/sim:
   ros__parameters:
     time_step: 0.02           # physics step [s]
@@ -39,9 +47,6 @@
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,
                               # 0.47 at 0.010, 0.46 at 0.008
     repulsive_spacing: 0.004
-    estimate_position_noise: 0.01
-    estimate_orientation_noise: 0.05
-    estimate_size_noise: 0.1
     default_strategy: dpf
     feedback_every: 5
     status_every: 5

@@ -134,6 +134,21 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
         field.wait(timeout=10)
 
 
+@pytest.mark.parametrize('yaml_text, named', [
+    ('/**/orchestrator:\n  ros__parameters:\n    estimate_position_noise: -1.0\n', 'estimate_position_noise'),
+    ('/**/field:\n  ros__parameters: [1, 2\n', 'bad.yaml'),
+])
+def test_explore_stops_on_a_bad_orchestrator_parameter_naming_it(tmp_path, yaml_text, named):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(yaml_text)
+    process = subprocess.run([str(Path(sys.executable).with_name('tactex')), 'explore', '--sim-time', '1',
+                              '--params-file', str(bad), '--bag', str(tmp_path / 'bag'), '--no-progress'],
+                             env=node_env(), capture_output=True, text=True, timeout=120)
+    assert process.returncode == 2
+    assert 'Traceback' not in process.stderr and named in process.stderr.strip().splitlines()[-1]
+    assert not (tmp_path / 'bag').exists()  # stopped before any node started
+
+
 @pytest.mark.timeout(120)
 def test_malformed_joint_commands_are_dropped_and_the_sim_holds_its_step(ros):
     node, executor = ros

@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -27,7 +28,9 @@ import yaml
 from tactex_bringup import bag_io, evaluation
 from tactex_bringup.processes import DomainLease, NodeProcess, ros_environment, sigint_held, stop_all
 from tactex_common.conversions import cloud_from_msg, ns_from_time
+from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
+from tactex_field.potential_field import ObjectEstimate
 from tactex_interfaces.action import Explore
 from tactex_interfaces.msg import ExplorationStatus
 from tactex_sim.hand_description import HOME_POSITIONS, default_urdf_path
@@ -124,9 +127,21 @@ def viewpoint_parameters(center, extents, count):
     return {'viewpoint_joint_names': names if positions else [''], 'viewpoint_joint_positions': positions or [0.0]}
 
 
-def _run_parameters(options, scene, bag_path):
-    urdf = default_urdf_path()
+def object_estimate(scene, seed, position_noise, orientation_noise, size_noise):
+    """The run's only knowledge of where the object is: its bounding box with seeded, camera-like noise.
+
+    The start posture, the viewpoints and the field's sources all come from this one estimate; the true box
+    is not used again (only the metrics see the true mesh).
+    """
     center, orientation, extents = scene.bounding_box()
+    return ObjectEstimate(np.asarray(center, dtype=float), np.asarray(orientation, dtype=float),
+                          np.asarray(extents, dtype=float)).corrupted(np.random.default_rng(seed), position_noise,
+                                                                      orientation_noise, size_noise)
+
+
+def _run_parameters(options, scene, bag_path, estimate):
+    urdf = default_urdf_path()
+    center, extents = estimate.center, estimate.size
     start = start_configuration(center, extents)
     params = {
         'sim': {'urdf_path': urdf, 'object_mesh': str(scene.mesh_path), 'object_scale': float(scene.scale),
@@ -148,7 +163,14 @@ class _Monitor:
     """The orchestrator's ROS side: action client and the progress subscriptions."""
 
     def __init__(self, context, namespace):
-        self.node = Node('orchestrator', namespace=namespace, context=context)
+        self.node = Node('orchestrator', namespace=namespace, context=context, start_parameter_services=False)
+        self.estimate_noise = (
+            declare(self.node, 'estimate_position_noise', 0.01, 'Std. dev. of the object estimate\'s position '
+                    'error [m] (the stand-in for a camera).', minimum=0.0, maximum=1.0),
+            declare(self.node, 'estimate_orientation_noise', 0.05, 'Std. dev. of its rotation error about a '
+                    'random axis [rad].', minimum=0.0, maximum=3.2),
+            declare(self.node, 'estimate_size_noise', 0.1, 'Std. dev. of its relative size error per axis '
+                    '(clipped to +-50 %).', minimum=0.0, maximum=0.5))
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.client = ActionClient(self.node, Explore, 'explore')
@@ -198,6 +220,7 @@ class Run:
         self.lease = None
         self.context = None
         self.monitor = None
+        self.estimate = None
         self.workdir = Path(tempfile.mkdtemp(prefix='tactex-run-'))
 
     def __enter__(self):
@@ -213,17 +236,27 @@ class Run:
         self.bag_path.parent.mkdir(parents=True, exist_ok=True)
         self.lease = DomainLease()
         env = ros_environment(self.lease.domain_id, self.options.discovery_range)
+        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')})
+        self.context = rclpy.Context()
+        # The orchestrator's own parameters (the estimate noise) come from the same file as the nodes'.
+        try:
+            rclpy.init(args=['orchestrator', '--ros-args', '--params-file', str(self.params_file)],
+                       context=self.context, domain_id=self.lease.domain_id,
+                       signal_handler_options=SignalHandlerOptions.NO)  # Ctrl-C stays a KeyboardInterrupt here
+        except RCLError as error:
+            raise ValueError(f'{error}') from None  # rcl's message names the file and the line
+        try:
+            self.monitor = _Monitor(self.context, self.options.namespace)
+        except ValueError as error:
+            raise ValueError(f'{self.params_file}: orchestrator {error}') from None
+        self.estimate = object_estimate(self.scene, self.options.seed, *self.monitor.estimate_noise)
         run_params = self.workdir / 'run_params.yaml'
-        run_params.write_text(yaml.safe_dump(_run_parameters(self.options, self.scene, self.bag_path.resolve())))
+        run_params.write_text(yaml.safe_dump(_run_parameters(self.options, self.scene, self.bag_path.resolve(),
+                                                             self.estimate)))
         for name, module in NODES:
             ros_args = ['-r', f'__ns:={self.options.namespace}', '-r', f'__node:={name}',
                         '--params-file', str(self.params_file), '--params-file', str(run_params)]
             self.processes.append(NodeProcess(name, module, ros_args, env, self.workdir / f'{name}.log'))
-        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')})
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=self.lease.domain_id,
-                   signal_handler_options=SignalHandlerOptions.NO)  # Ctrl-C stays a KeyboardInterrupt here
-        self.monitor = _Monitor(self.context, self.options.namespace)
         deadline = time.monotonic() + self.options.startup_timeout
         while not (self.monitor.client.server_is_ready() and self.monitor.recorder_ready(self.options.namespace)):
             self.spin(0.1)
@@ -253,14 +286,14 @@ class Run:
 
     def explore(self, on_progress=None):
         """Send the Explore goal and wait for its result; ``on_progress(feedback, cloud)`` is called as it goes."""
-        center, orientation, extents = self.scene.bounding_box()
         goal = Explore.Goal(sim_time_budget=float(self.options.sim_time), strategy=self.options.strategy,
                             seed=int(self.options.seed))
         goal.object_pose_estimate.position.x, goal.object_pose_estimate.position.y, \
-            goal.object_pose_estimate.position.z = map(float, center)
+            goal.object_pose_estimate.position.z = map(float, self.estimate.center)
         q = goal.object_pose_estimate.orientation
-        q.x, q.y, q.z, q.w = map(float, orientation)
-        goal.object_size_estimate.x, goal.object_size_estimate.y, goal.object_size_estimate.z = map(float, extents)
+        q.x, q.y, q.z, q.w = map(float, self.estimate.orientation)
+        goal.object_size_estimate.x, goal.object_size_estimate.y, goal.object_size_estimate.z = \
+            map(float, self.estimate.size)
 
         def feedback(msg):
             self.monitor.feedback = msg.feedback
@@ -325,6 +358,9 @@ def summarize(run, result, wall_time):
         'object_mesh': str(scene.mesh_path), 'object_scale': float(scene.scale),
         'object_pose': {'position': [float(v) for v in scene.position],
                         'orientation_xyzw': [float(v) for v in scene.orientation]},
+        'object_estimate': {'center': [round(float(v), 6) for v in run.estimate.center],
+                            'orientation_xyzw': [round(float(v), 6) for v in run.estimate.orientation],
+                            'size': [round(float(v), 6) for v in run.estimate.size]},
     }
     return summary
 

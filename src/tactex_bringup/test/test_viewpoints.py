@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from tactex_bringup.orchestrator import VIEWPOINT_YAWS, start_configuration, viewpoint_parameters
+from tactex_bringup.orchestrator import VIEWPOINT_YAWS, object_estimate, start_configuration, viewpoint_parameters
+from tactex_sim.objects import resolve_object
 
 
 def test_every_viewpoint_faces_the_box_from_outside_at_the_start_height():
@@ -28,3 +29,17 @@ def test_one_viewpoint_is_the_paper_and_too_many_is_an_error():
                                                                   'viewpoint_joint_positions': [0.0]}
     with pytest.raises(ValueError, match='viewpoints must be between 1 and 4, got 5'):
         viewpoint_parameters((0, 0, 0), (0.1, 0.1, 0.1), 5)
+
+
+def test_the_object_estimate_is_the_true_box_with_seeded_noise():
+    scene = resolve_object('box')
+    center, _, extents = scene.bounding_box()
+    first, again, other = (object_estimate(scene, seed, 0.01, 0.05, 0.1) for seed in (3, 3, 4))
+    np.testing.assert_array_equal(first.center, again.center)
+    np.testing.assert_array_equal(first.size, again.size)
+    assert not np.allclose(first.center, other.center)
+    assert 0.0 < np.linalg.norm(first.center - center) < 0.06  # 1 cm per axis: within 3.5 sigma
+    assert np.all(np.abs(first.size / np.asarray(extents) - 1.0) <= 0.5)
+    exact = object_estimate(scene, 3, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(exact.center, center)
+    np.testing.assert_allclose(exact.size, extents)

@@ -26,15 +26,6 @@ STRATEGIES = ('dpf', 'dpf+refine', 'random')
 
 
 @dataclass(frozen=True)
-class EstimateNoise:
-    """Noise the field adds to the initial object estimate (stand-in for a camera's error)."""
-
-    position: float = 0.01      # [m]
-    orientation: float = 0.05   # [rad]
-    size: float = 0.1           # relative
-
-
-@dataclass(frozen=True)
 class ExplorationConfig:
     """Switches and tunables of the strategies (times in s of sim time, lengths in m)."""
 
@@ -94,14 +85,14 @@ def validate_goal(budget, strategy, center, orientation, size):
 
 
 class Exploration:
-    """Runs one goal: sources from a noisy estimate, then one ``step`` per control step."""
+    """Runs one goal: sources from the goal's object estimate, then one ``step`` per control step."""
 
     def __init__(self, estimate, budget_ns, seed, strategy, field_config, config=ExplorationConfig(),
-                 noise=EstimateNoise(), reconfiguration=ReconfigurationConfig()):
+                 reconfiguration=ReconfigurationConfig()):
         self._rng = np.random.default_rng(seed)
         self.strategy = strategy
         self.config = config
-        self.estimate = estimate.corrupted(self._rng, noise.position, noise.orientation, noise.size)
+        self.estimate = estimate
         self._grid = grid_sources(self.estimate, field_config.grid_spacing, field_config.grid_margin)
         self.field = DynamicPotentialField(self._grid, field_config)
         self._refine = strategy == 'dpf+refine' and config.refinement

@@ -17,7 +17,7 @@ from tactex_common.conversions import ns_from_time, point, time_from_ns, vector3
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
-from tactex_field.exploration import STRATEGIES, EstimateNoise, Exploration, ExplorationConfig, validate_goal
+from tactex_field.exploration import STRATEGIES, Exploration, ExplorationConfig, validate_goal
 from tactex_field.potential_field import FieldConfig, ObjectEstimate
 from tactex_field.reconfiguration import ReconfigurationConfig
 from tactex_field.refinement import REFINE_METHODS
@@ -113,13 +113,6 @@ class FieldNode(Node):
         if not self._exploration.pivot_radii or min(self._exploration.pivot_radii) <= 0.0:
             raise ValueError(f"parameter 'pivot_radii' must be positive radii, got "
                              f"{list(self._exploration.pivot_radii)}")
-        self._noise = EstimateNoise(
-            position=declare(self, 'estimate_position_noise', 0.01, 'Noise added to the estimated position [m].',
-                             minimum=0.0, maximum=1.0),
-            orientation=declare(self, 'estimate_orientation_noise', 0.05,
-                                'Noise added to the estimated orientation [rad].', minimum=0.0, maximum=3.2),
-            size=declare(self, 'estimate_size_noise', 0.1, 'Relative noise added to the estimated size.',
-                         minimum=0.0, maximum=0.5))
         self._rcp_names = declare(self, 'rcp_names', ['thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor',
                                                       'ring_tip_sensor', 'little_tip_sensor', 'palm_sensor'],
                                   'RCPs the field drives; an RCP is in contact when the sensor of the same name is.')
@@ -249,7 +242,7 @@ class FieldNode(Node):
             return
         estimate = ObjectEstimate(center, orientation, size)
         self._run = Exploration(estimate, round(goal.sim_time_budget * 1e9), goal.seed, strategy, self._config,
-                                self._exploration, self._noise, self._reconfiguration)
+                                self._exploration, self._reconfiguration)
         self._goal = goal_handle
         self.get_logger().info(f'exploring for {goal.sim_time_budget:.1f} s sim time with {strategy}, seed '
                                f'{goal.seed}: {len(self._run.field.attractive)} attractive sources')

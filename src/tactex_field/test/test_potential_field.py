@@ -85,13 +85,16 @@ def test_tangential_removes_only_the_inward_component():
     np.testing.assert_allclose(out, [[1.0, 0, 0], [1.0, 0, -1.0], [0, 0, 1.0]])
 
 
-def test_estimate_noise_is_seeded():
+def test_corrupted_estimate_is_seeded_and_the_exploration_keeps_the_goal_estimate():
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
-    a = Exploration(estimate, 10**9, 7, 'dpf', FieldConfig())
-    b = Exploration(estimate, 10**9, 7, 'dpf', FieldConfig())
-    c = Exploration(estimate, 10**9, 8, 'dpf', FieldConfig())
-    np.testing.assert_array_equal(a.field.attractive, b.field.attractive)
-    assert not np.array_equal(a.estimate.center, c.estimate.center)
+    a = estimate.corrupted(np.random.default_rng(7), 0.01, 0.05, 0.1)
+    b = estimate.corrupted(np.random.default_rng(7), 0.01, 0.05, 0.1)
+    c = estimate.corrupted(np.random.default_rng(8), 0.01, 0.05, 0.1)
+    np.testing.assert_array_equal(a.center, b.center)
+    assert not np.array_equal(a.center, c.center)
+    run = Exploration(a, 10**9, 3, 'dpf', FieldConfig())
+    assert run.estimate is a  # the field adds no noise of its own: the estimate is the client's
+    np.testing.assert_allclose(run.field.attractive.mean(axis=0), a.center, atol=1e-9)
 
 
 def test_exploration_ends_on_the_budget():
