@@ -1,5 +1,6 @@
-# One simulator contact point between a tactile sensor link and the object (ground truth, before the sensor model).
-string sensor                            # sensor link name
+# One simulator contact point between a tactile sensor (link or skin) and the object (ground truth, before the
+# sensor model).
+string sensor                            # sensor link name (a skin: the name of the link it covers)
 uint16 sensor_id                         # index of the sensor in the hand description's sensor list
 geometry_msgs/Pose sensor_pose           # sensor link frame in the world frame
 geometry_msgs/Point position_on_sensor   # contact point on the sensor surface, world frame [m]

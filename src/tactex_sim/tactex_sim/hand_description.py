@@ -11,6 +11,11 @@ along the phalanx, away from the wrist). Sensor ids are the order of the sensor 
 are written in depth-first order with each sensor before its sibling phalanx, which is also the order of
 PyBullet's link indices: palm, then per finger (thumb to little) its pads from the wrist out and its tip.
 
+Beyond the sensor links, a ``<tactile_skin link="..."/>`` element (ignored by URDF parsers) makes the surface of
+an existing link sensitive: every phalanx and the palm carry one, so a contact anywhere on the hand is sensed
+(the pads and tips take the contacts on their own shapes). Skins change nothing physical; their sensor ids
+follow the sensor links', in document order.
+
 Collision shapes are cylinders and spheres, not ``<capsule>``: PyBullet reads capsules but urdfdom (and so
 pinocchio and RViz) drops them. Load with ``pybullet.URDF_USE_INERTIA_FROM_FILE``, otherwise PyBullet replaces
 the inertia tensors below by ones guessed from the collision shapes.
@@ -113,6 +118,10 @@ class HandDimensions:
     palm_pad_length: float = 0.070
     palm_pad_width: float = 0.070
     palm_pad_centre_z: float = -0.055
+    # A tactile skin on every phalanx and the palm (module docstring). The hand envelops a small object: on the
+    # receiver the palm touches it 61 % of the time, the phalanx bodies 30-50 %, the 15 sensor links 5-37 %.
+    # Receiver, dpf+refine, 180 s, seeds 1-10: coverage@5mm mean 0.766 with skins, 0.718 without (8 of 10 better).
+    tactile_skin: bool = True
     # Masses.
     arm_link_mass: float = 0.5
     hand_base_mass: float = 0.1
@@ -352,6 +361,18 @@ def _finger(writer, dims, finger):
     _tip_sensor(writer, dims, f, f'{f}_distal', tip_offset, finger.radius)
 
 
+SKIN_ELEMENT = 'tactile_skin'
+
+
+def skinned_links(dims=HandDimensions()):
+    """The links that carry a tactile skin: the palm, then per finger (thumb to little) its phalanges."""
+    if not dims.tactile_skin:
+        return []
+    thumb = ['thumb_metacarpal', 'thumb_proximal', 'thumb_distal']
+    return ['palm'] + thumb + [f'{f.name}_{phalanx}' for f in dims.fingers
+                               for phalanx in ('proximal', 'middle', 'distal')]
+
+
 def build_urdf(dims=HandDimensions()):
     """Return the URDF text of the hand described by ``dims``."""
     writer = _UrdfWriter('tactex_hand')
@@ -362,6 +383,9 @@ def build_urdf(dims=HandDimensions()):
     _thumb(writer, dims)
     for finger in dims.fingers:
         _finger(writer, dims, finger)
+    if dims.tactile_skin:
+        writer.comment('Tactile skins: the surfaces of these links are sensed too (tactex sensor model).')
+        writer.add(*(ET.Element(SKIN_ELEMENT, link=link) for link in skinned_links(dims)))
     return writer.text()
 
 

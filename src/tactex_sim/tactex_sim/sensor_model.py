@@ -1,10 +1,14 @@
 """Tactile sensor model and the oriented point set (pure: numpy and the URDF text only).
 
 Each sensor link of the hand description is either a fingertip sphere (collision ``<sphere>``, centred
-at the link origin) or a flat pad (collision ``<box>``, outward normal along the link's +z axis). As in the
-paper, the object's outward surface normal is *estimated from the sensor*, not measured: the object touches
-the sensor face to face, so its normal is the sensor's surface normal reversed: for a sphere the direction
-from the sensed contact location to the sphere centre, for a pad the pad's inward axis (−z).
+at the link origin) or a flat pad (collision ``<box>``, outward normal along the link's +z axis); after them
+come the tactile skins (``<tactile_skin link=.../>``): the surface of a phalanx (its collision cylinder and the
+sphere that rounds its joint: a capsule about the cylinder's axis) or of the palm (its box). As in the paper,
+the object's outward surface normal is *estimated from the sensor*, not measured: the object touches the
+sensor face to face, so its normal is the sensor's surface normal reversed: for a sphere the direction from
+the sensed contact location to the sphere centre, for a pad the pad's inward axis (−z), for a phalanx skin
+the direction to the nearest point of the capsule's axis segment, for the palm skin the inward normal of the
+box face nearest the contact.
 ``normal_source='true'`` switches to the simulator's contact normal, for ablation.
 """
 
@@ -12,23 +16,60 @@ from dataclasses import dataclass
 import xml.etree.ElementTree as ElementTree
 
 import numpy as np
+from scipy.spatial.transform import Rotation
+
+SKIN_KINDS = ('capsule', 'box')
 
 
 @dataclass(frozen=True)
 class SensorGeometry:
-    """One tactile sensor: link name, 'sphere' or 'pad', sphere radius (0 for pads)."""
+    """One tactile sensor: link name and kind ('sphere', 'pad'; skins 'capsule', 'box'), in the link frame.
+
+    ``radius``: of a sphere. ``centre``: a capsule's axis-segment start or a box's centre; ``extent``: the
+    segment's end, or the box's half sizes.
+    """
 
     name: str
     kind: str
     radius: float = 0.0
+    centre: tuple = (0.0, 0.0, 0.0)
+    extent: tuple = (0.0, 0.0, 0.0)
+
+    @property
+    def skin(self):
+        """Whether this is a tactile skin on a link's own surface (not a sensor link)."""
+        return self.kind in SKIN_KINDS
+
+
+def _floats(values):
+    """A tuple of floats from a URDF attribute's text or from an array."""
+    return tuple(float(v) for v in (values.split() if isinstance(values, str) else values))
+
+
+def _skin_geometry(link, name):
+    """A skin's geometry from its link's collision: a cylinder (z axis) is a capsule, a box is a box."""
+    for collision in link.findall('collision'):
+        origin = collision.find('origin')
+        xyz = np.array(_floats(origin.get('xyz', '0 0 0')) if origin is not None else (0.0, 0.0, 0.0))
+        if origin is not None and any(_floats(origin.get('rpy', '0 0 0'))):
+            continue  # only axis-aligned shapes are understood
+        cylinder, box = collision.find('geometry/cylinder'), collision.find('geometry/box')
+        if cylinder is not None:
+            half = np.array([0.0, 0.0, float(cylinder.get('length')) / 2.0])
+            return SensorGeometry(name, 'capsule', float(cylinder.get('radius')), _floats(xyz + half),
+                                  _floats(xyz - half))
+        if box is not None:
+            return SensorGeometry(name, 'box', 0.0, _floats(xyz), _floats(np.array(_floats(box.get('size'))) / 2.0))
+    raise ValueError(f"tactile skin link '{name}' has no axis-aligned cylinder or box collision")
 
 
 def sensors_from_urdf(urdf_text):
-    """Sensor links (names ending in ``_sensor``) in document order; their index is the sensor id."""
+    """Sensor links (names ending in ``_sensor``) in document order, then the tactile skins in document order;
+    the index is the sensor id."""
     root = ElementTree.fromstring(urdf_text)
     sensors = []
-    for link in root.iter('link'):
-        name = link.get('name', '')
+    links = {link.get('name', ''): link for link in root.iter('link')}
+    for name, link in links.items():
         if not name.endswith('_sensor'):
             continue
         sphere = link.find('collision/geometry/sphere')
@@ -40,7 +81,29 @@ def sensors_from_urdf(urdf_text):
             raise ValueError(f"sensor link '{name}' has neither a sphere nor a box collision")
     if not sensors:
         raise ValueError('the hand description has no *_sensor links')
+    for skin in root.findall('tactile_skin'):
+        name = skin.get('link', '')
+        if name not in links:
+            raise ValueError(f"tactile skin on unknown link '{name}'")
+        sensors.append(_skin_geometry(links[name], name))
     return sensors
+
+
+def _skin_normal(sensor, location, link_position, link_orientation):
+    """The object's outward normal estimated from a skin's shape at ``location`` (world frame, unit)."""
+    rotation = Rotation.from_quat(link_orientation)
+    local = rotation.inv().apply(location - np.asarray(link_position, dtype=float))
+    if sensor.kind == 'capsule':
+        start, end = np.asarray(sensor.centre), np.asarray(sensor.extent)
+        axis = end - start
+        nearest = start + np.clip((local - start) @ axis / (axis @ axis), 0.0, 1.0) * axis
+        inward = nearest - local
+    else:
+        offset = local - np.asarray(sensor.centre)
+        face = int(np.argmax(np.abs(offset) / np.asarray(sensor.extent)))
+        inward = np.zeros(3)
+        inward[face] = -1.0 if offset[face] >= 0.0 else 1.0
+    return rotation.apply(inward)
 
 
 @dataclass(frozen=True)
@@ -60,18 +123,20 @@ def rotation_z_axis(quaternion_xyzw):
     return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
 
-def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal_source='sensor'):
+def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal_source='sensor', use_skin=True):
     """Apply the sensor model to one step's raw contacts.
 
     ``contacts`` is a list of dicts with keys sensor_id, sensor_position (3), sensor_orientation (xyzw),
     position_on_sensor (3), normal_on_object (3), normal_force. Returns one SensorReading per sensor in
     sensor-id order. A sensor is in contact when its summed normal force reaches ``force_threshold``; its
-    location is the force-weighted mean of its contact points plus isotropic Gaussian noise of standard
-    deviation ``position_noise`` [m].
+    location is the force-weighted mean of its contact points (a skin's: its strongest contact point, since a
+    skin is large enough to touch in separate places, whose mean would lie inside the hand) plus isotropic
+    Gaussian noise of standard deviation ``position_noise`` [m]. Without ``use_skin`` the skins never touch.
     """
     by_sensor = {}
     for contact in contacts:
-        by_sensor.setdefault(contact['sensor_id'], []).append(contact)
+        if use_skin or not sensors[contact['sensor_id']].skin:
+            by_sensor.setdefault(contact['sensor_id'], []).append(contact)
     readings = []
     for sensor_id, sensor in enumerate(sensors):
         group = by_sensor.get(sensor_id, [])
@@ -81,11 +146,15 @@ def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal
             readings.append(SensorReading(sensor_id, False, np.zeros(3), np.zeros(3), total))
             continue
         weights = forces / total
+        if sensor.skin:
+            weights = (np.arange(len(group)) == int(np.argmax(forces))).astype(float)
         location = weights @ np.array([c['position_on_sensor'] for c in group], dtype=float)
         if normal_source == 'true':
             normal = weights @ np.array([c['normal_on_object'] for c in group], dtype=float)
         elif sensor.kind == 'sphere':
             normal = np.asarray(group[0]['sensor_position'], dtype=float) - location
+        elif sensor.skin:
+            normal = _skin_normal(sensor, location, group[0]['sensor_position'], group[0]['sensor_orientation'])
         else:
             normal = -rotation_z_axis(group[0]['sensor_orientation'])
         norm = np.linalg.norm(normal)

@@ -23,6 +23,8 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 import trimesh
 
+from tactex_sim.sensor_model import sensors_from_urdf
+
 OBJECT_COLLISIONS = ('auto', 'concave', 'convex')
 
 
@@ -95,7 +97,7 @@ class HandSimulation:
         if not concave:  # Bullet pads a hull by a 1 mm margin; contacts would lie off the true surface
             client.changeDynamics(self.object, -1, collisionMargin=0.0)
 
-        self.joint_names, self._joint_indices, self.sensor_links, self._sensor_indices = [], [], [], []
+        self.joint_names, self._joint_indices, link_indices = [], [], {}
         efforts = []
         for index in range(client.getNumJoints(self.hand)):
             info = client.getJointInfo(self.hand, index)
@@ -105,11 +107,11 @@ class HandSimulation:
                 self.joint_names.append(info[1].decode())
                 self._joint_indices.append(index)
                 efforts.append(info[10])
-            if link_name.endswith('_sensor'):
-                self.sensor_links.append(link_name)
-                self._sensor_indices.append(index)
+            link_indices[link_name] = index
         self._efforts = np.array(efforts)
-        self._sensor_id_of_link = {link: i for i, link in enumerate(self._sensor_indices)}
+        # Sensor ids as the sensor model numbers them: the sensor links, then the tactile skins.
+        self.sensor_links = [sensor.name for sensor in sensors_from_urdf(Path(urdf_path).read_text())]
+        self._sensor_id_of_link = {link_indices[name]: i for i, name in enumerate(self.sensor_links)}
         unknown = sorted(set(initial_positions) - set(self.joint_names))
         if unknown:
             raise ValueError(f'unknown joints in the initial positions: {", ".join(unknown)}')

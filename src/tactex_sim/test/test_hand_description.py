@@ -9,6 +9,7 @@ import pybullet
 import pytest
 
 from tactex_sim import hand_description as hd
+from tactex_sim.sensor_model import sensors_from_urdf
 
 URDF_TEXT = hd.build_urdf()
 
@@ -199,3 +200,15 @@ def test_dimensions_drive_the_model():
     assert root.find("link[@name='palm']/collision/geometry/box").get('size') == '0.025 0.085 0.12'
     assert math.isclose(float(ET.fromstring(URDF_TEXT).find(
         "joint[@name='middle_abduction']/origin").get('xyz').split()[2]), -0.1)
+
+
+def test_every_phalanx_and_the_palm_carry_a_skin_that_follows_the_sensor_links():
+    sensors = sensors_from_urdf(URDF_TEXT)
+    skins = [sensor.name for sensor in sensors if sensor.skin]
+    phalanges = {link.get('name') for link in ET.fromstring(URDF_TEXT).iter('link')
+                 if link.find('collision/geometry/cylinder') is not None and not link.get('name').endswith('_sensor')}
+    assert skins == hd.skinned_links() and set(skins) == phalanges | {'palm'}
+    assert [sensor.name for sensor in sensors[:len(hd.sensor_links(URDF_TEXT))]] == hd.sensor_links(URDF_TEXT)
+    bare = hd.build_urdf(hd.HandDimensions(tactile_skin=False))
+    assert not any(sensor.skin for sensor in sensors_from_urdf(bare)) and hd.skinned_links(
+        hd.HandDimensions(tactile_skin=False)) == []

@@ -7,6 +7,14 @@ URDF = """<robot name="r">
   <link name="base"/>
   <link name="tip_sensor"><collision><geometry><sphere radius="0.01"/></geometry></collision></link>
   <link name="pad_sensor"><collision><geometry><box size="0.02 0.02 0.002"/></geometry></collision></link>
+  <link name="phalanx">
+    <collision><origin xyz="0 0 -0.02"/><geometry><cylinder radius="0.01" length="0.04"/></geometry></collision>
+    <collision><geometry><sphere radius="0.01"/></geometry></collision>
+  </link>
+  <link name="palm"><collision><origin xyz="0 0 -0.05"/><geometry><box size="0.02 0.08 0.1"/></geometry></collision>
+  </link>
+  <tactile_skin link="phalanx"/>
+  <tactile_skin link="palm"/>
 </robot>"""
 
 
@@ -18,7 +26,17 @@ def contact(sensor_id, on_sensor, force, sensor_position=(0, 0, 0), orientation=
 
 def test_sensors_come_from_the_urdf_in_order():
     sensors = sensors_from_urdf(URDF)
-    assert sensors == [SensorGeometry('tip_sensor', 'sphere', 0.01), SensorGeometry('pad_sensor', 'pad')]
+    assert sensors == [SensorGeometry('tip_sensor', 'sphere', 0.01), SensorGeometry('pad_sensor', 'pad'),
+                       SensorGeometry('phalanx', 'capsule', 0.01, (0.0, 0.0, 0.0), (0.0, 0.0, -0.04)),
+                       SensorGeometry('palm', 'box', 0.0, (0.0, 0.0, -0.05), (0.01, 0.04, 0.05))]
+    assert [sensor.skin for sensor in sensors] == [False, False, True, True]
+
+
+def test_a_skin_on_an_unknown_link_or_shape_is_named():
+    with pytest.raises(ValueError, match="tactile skin on unknown link 'wing'"):
+        sensors_from_urdf(URDF.replace('link="palm"/>', 'link="wing"/>'))
+    with pytest.raises(ValueError, match="tactile skin link 'base' has no axis-aligned cylinder or box"):
+        sensors_from_urdf(URDF.replace('link="palm"/>', 'link="base"/>'))
 
 
 def test_sphere_normal_is_estimated_from_the_contact_location_on_the_sensor():
@@ -42,6 +60,31 @@ def test_pad_normal_is_the_pad_axis_and_true_normals_are_an_option():
     np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0), 'true')[1].normal,
                                [0, 0, 1])
     np.testing.assert_allclose(rotation_z_axis(rotated), [0, -1, 0], atol=1e-12)
+
+
+def test_phalanx_skin_normal_points_to_the_nearest_point_of_its_axis():
+    sensors = sensors_from_urdf(URDF)
+    rotated = (np.sin(np.pi / 4), 0, 0, np.cos(np.pi / 4))  # 90 deg about x: the phalanx's axis (-z) along +y
+    at = np.array([0.1, 0.0, 0.0])
+    side = contact(2, at + [0.0, 0.03, 0.01], 1.0, sensor_position=at, orientation=rotated, true_normal=(1, 0, 0))
+    joint = contact(2, at + [0.0, -0.01, 0.0], 1.0, sensor_position=at, orientation=rotated)  # the joint sphere
+    for raw, expected in ((side, [0, 0, -1]), (joint, [0, 1, 0])):
+        reading = read_sensors(sensors, [raw], 0.05, 0.0, np.random.default_rng(0))[2]
+        np.testing.assert_allclose(reading.normal, expected, atol=1e-12)
+
+
+def test_palm_skin_normal_is_the_touched_face_and_its_location_the_strongest_contact():
+    sensors = sensors_from_urdf(URDF)
+    back, side = contact(3, [-0.01, 0.0, -0.03], 0.2), contact(3, [0.0, 0.04, -0.09], 0.1)
+    reading = read_sensors(sensors, [back, side], 0.05, 0.0, np.random.default_rng(0))[3]
+    np.testing.assert_allclose(reading.position, [-0.01, 0.0, -0.03])  # not the mean, inside the palm
+    np.testing.assert_allclose(reading.normal, [1, 0, 0])
+    side['normal_force'] = 0.3
+    np.testing.assert_allclose(read_sensors(sensors, [back, side], 0.05, 0.0, np.random.default_rng(0))[3].normal,
+                               [0, -1, 0])
+    without = read_sensors(sensors, [back, side, contact(0, [0.0, 0.01, 0.0], 1.0)], 0.05, 0.0,
+                           np.random.default_rng(0), use_skin=False)
+    assert [r.in_contact for r in without] == [True, False, False, False]  # the tip still senses
 
 
 def test_force_threshold_location_weighting_and_noise():

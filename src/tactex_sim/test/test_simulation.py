@@ -1,14 +1,16 @@
 """The simulator's choice of object collision shape and its decimation, that contacts lie on the object's true
-surface, the lockstep order of stepping and publishing, and that the joints follow their commands."""
+surface, the lockstep order of stepping and publishing, that the joints follow their commands, and the skins."""
 
+from pathlib import Path
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 import trimesh
 
-from tactex_sim.objects import resolve_object
 from tactex_sim.hand_description import default_urdf_path
+from tactex_sim.objects import resolve_object
+from tactex_sim.sensor_model import read_sensors, sensors_from_urdf
 from tactex_sim.simulation import (HandSimulation, Lockstep, PhysicsConfig, decimated_mesh,
                                    object_collision_is_concave)
 
@@ -105,3 +107,31 @@ def test_the_joints_follow_their_velocity_commands_in_free_space():
     iterative solver; with too few iterations they do not converge and the fingers go their own way under gravity."""
     assert _free_space_tracking_error(PhysicsConfig()) < 0.3
     assert _free_space_tracking_error(PhysicsConfig(solver_iterations=10)) > 0.5
+
+
+def test_the_back_of_the_palm_is_sensed_by_its_skin_with_the_touched_face_for_normal():
+    """The hanging hand moved backwards (−x) against the box's +x face: the palm's back touches it first."""
+    box = resolve_object('box')
+    urdf = default_urdf_path()
+    sensors = sensors_from_urdf(Path(urdf).read_text())
+    sim = HandSimulation(urdf, box.mesh_path, box.scale, box.position, box.orientation,
+                         {'arm_x': 0.05 + 0.0125 + 0.004, 'arm_z': 0.25 + 0.05}, PhysicsConfig())
+    velocities = np.zeros(len(sim.joint_names))
+    velocities[sim.joint_names.index('arm_x')] = -0.02
+    contacts = []
+    try:
+        for _ in range(100):
+            sim.command(velocities)
+            sim.step()
+            contacts = sim.sensor_contacts()
+            if sum(c['normal_force'] for c in contacts) >= 0.05:
+                break
+    finally:
+        sim.close()
+    assert contacts and {c['sensor'] for c in contacts} == {'palm'}
+    palm = sim.sensor_links.index('palm')
+    assert sensors[palm].kind == 'box' and all(c['sensor_id'] == palm for c in contacts)
+    reading = read_sensors(sensors, contacts, 0.05, 0.0, np.random.default_rng(0))[palm]
+    assert reading.in_contact and reading.position[0] == pytest.approx(0.05, abs=5e-4)
+    # the box face's outward normal, as far as the pressed hand stays upright
+    np.testing.assert_allclose(reading.normal, [1.0, 0.0, 0.0], atol=0.01)
