@@ -28,7 +28,6 @@
     force_threshold: 0.05     # [N]
     position_noise: 0.0005    # [m], std. dev.
     normal_source: sensor     # 'sensor' (estimated from the sensor geometry) or 'true' (ablation)
-    use_skin: true            # sense the skins of the phalanges and the palm (false: tips and pads only, ablation)
     point_spacing: 0.002      # the point set keeps readings at least this far apart [m] ...
     point_filter: min_distance  # ... ('voxel': the first reading per voxel of this edge)
     cloud_publish_period: 0.5 # sim seconds between contact_cloud messages

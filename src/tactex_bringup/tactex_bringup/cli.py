@@ -49,6 +49,8 @@ def build_parser():
     explore.add_argument('--viewpoints', type=int, choices=range(1, 5), default=4, metavar='{1..4}',
                          help='start configurations around the object that large reconfigurations of dpf+refine '
                               'cycle through (default 4; 1: always back to the start, as in the paper)')
+    explore.add_argument('--skin', action='store_true',
+                         help='the hand with tactile skins on its phalanges and palm (default: tips and pads only)')
     explore.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
     explore.add_argument('--summary', help='also write the summary JSON here')
     explore.add_argument('--realtime', action='store_true', help='pace the simulation to the wall clock')
@@ -103,7 +105,8 @@ def _explore(args, console):
 
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
                              bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
-                             viewpoints=args.viewpoints, namespace=args.namespace, params_file=args.params_file,
+                             viewpoints=args.viewpoints, skin=args.skin, namespace=args.namespace,
+                             params_file=args.params_file,
                              discovery_range=args.discovery.upper(), foxglove_port=args.foxglove)
     progress = Progress(TextColumn('[bold]exploring'), BarColumn(), TextColumn('{task.fields[status]}'),
                         TimeElapsedColumn(), console=console, transient=True, disable=args.no_progress)

@@ -66,6 +66,7 @@ class ExploreOptions:
     realtime: bool = False
     strategy: str = 'dpf+refine'
     viewpoints: int = 4        # start configurations around the object a large reconfiguration cycles through
+    skin: bool = False         # the hand variant with tactile skins on its phalanges and palm
     namespace: str = '/tactex'
     params_file: str | None = None
     discovery_range: str = 'LOCALHOST'
@@ -140,7 +141,7 @@ def object_estimate(scene, seed, position_noise, orientation_noise, size_noise):
 
 
 def _run_parameters(options, scene, bag_path, estimate):
-    urdf = default_urdf_path()
+    urdf = default_urdf_path(options.skin)
     center, extents = estimate.center, estimate.size
     start = start_configuration(center, extents)
     params = {

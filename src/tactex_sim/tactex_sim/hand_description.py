@@ -12,9 +12,10 @@ are written in depth-first order with each sensor before its sibling phalanx, wh
 PyBullet's link indices: palm, then per finger (thumb to little) its pads from the wrist out and its tip.
 
 Beyond the sensor links, a ``<tactile_skin link="..."/>`` element (ignored by URDF parsers) makes the surface of
-an existing link sensitive: every phalanx and the palm carry one, so a contact anywhere on the hand is sensed
-(the pads and tips take the contacts on their own shapes). Skins change nothing physical; their sensor ids
-follow the sensor links', in document order.
+an existing link sensitive. The skinned variant of the hand (``tactile_skin``, ``urdf/tactex_hand_skin.urdf``)
+carries one on every phalanx and the palm, so a contact anywhere on the hand is sensed (the pads and tips take
+the contacts on their own shapes). Skins change nothing physical; their sensor ids follow the sensor links', in
+document order.
 
 Collision shapes are cylinders and spheres, not ``<capsule>``: PyBullet reads capsules but urdfdom (and so
 pinocchio and RViz) drops them. Load with ``pybullet.URDF_USE_INERTIA_FROM_FILE``, otherwise PyBullet replaces
@@ -27,6 +28,7 @@ import pathlib
 import xml.etree.ElementTree as ET
 
 URDF_FILE_NAME = 'tactex_hand.urdf'
+SKIN_URDF_FILE_NAME = 'tactex_hand_skin.urdf'
 FOUR_FINGERS = ('index', 'middle', 'ring', 'little')
 FINGERS = ('thumb',) + FOUR_FINGERS
 ARM_JOINTS = ('arm_x', 'arm_y', 'arm_z', 'wrist_yaw', 'wrist_pitch', 'wrist_roll')
@@ -118,10 +120,12 @@ class HandDimensions:
     palm_pad_length: float = 0.070
     palm_pad_width: float = 0.070
     palm_pad_centre_z: float = -0.055
-    # A tactile skin on every phalanx and the palm (module docstring). The hand envelops a small object: on the
-    # receiver the palm touches it 61 % of the time, the phalanx bodies 30-50 %, the 15 sensor links 5-37 %.
-    # Receiver, dpf+refine, 180 s, seeds 1-10: coverage@5mm mean 0.766 with skins, 0.718 without (8 of 10 better).
-    tactile_skin: bool = True
+    # A tactile skin on every phalanx and the palm (module docstring; README, Hand). The hand envelops a small
+    # object: on the receiver the palm touches it 61 % of the time, the phalanx bodies 30-50 %, the 15 sensor
+    # links 5-37 %. Receiver, dpf+refine, 180 s, seeds 1-10: coverage@5mm mean 0.766 with skins, 0.718 without;
+    # but the random baseline gains more (box, 180 s, seed 1: 0.985, dpf+refine 0.889), so the default hand
+    # senses with its tips and pads only, as the paper's.
+    tactile_skin: bool = False
     # Masses.
     arm_link_mass: float = 0.5
     hand_base_mass: float = 0.1
@@ -395,17 +399,18 @@ def sensor_links(urdf_text):
     return [link.get('name') for link in root.findall('link') if link.get('name', '').endswith('_sensor')]
 
 
-def default_urdf_path():
-    """Path of the packaged, generated hand URDF."""
-    return str(pathlib.Path(__file__).resolve().parent / 'urdf' / URDF_FILE_NAME)
+def default_urdf_path(skin=False):
+    """Path of the packaged, generated hand URDF (``skin``: the variant with tactile skins)."""
+    return str(pathlib.Path(__file__).resolve().parent / 'urdf' / (SKIN_URDF_FILE_NAME if skin else URDF_FILE_NAME))
 
 
 def main():
-    """Regenerate the packaged URDF from the default dimensions."""
-    path = pathlib.Path(default_urdf_path())
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(build_urdf())
-    print(f'wrote {path}')
+    """Regenerate the packaged URDFs from the default dimensions, without and with skins."""
+    for skin in (False, True):
+        path = pathlib.Path(default_urdf_path(skin))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(build_urdf(HandDimensions(tactile_skin=skin)))
+        print(f'wrote {path}')
 
 
 if __name__ == '__main__':

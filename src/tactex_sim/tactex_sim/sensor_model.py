@@ -123,7 +123,7 @@ def rotation_z_axis(quaternion_xyzw):
     return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
 
 
-def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal_source='sensor', use_skin=True):
+def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal_source='sensor'):
     """Apply the sensor model to one step's raw contacts.
 
     ``contacts`` is a list of dicts with keys sensor_id, sensor_position (3), sensor_orientation (xyzw),
@@ -131,12 +131,11 @@ def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal
     sensor-id order. A sensor is in contact when its summed normal force reaches ``force_threshold``; its
     location is the force-weighted mean of its contact points (a skin's: its strongest contact point, since a
     skin is large enough to touch in separate places, whose mean would lie inside the hand) plus isotropic
-    Gaussian noise of standard deviation ``position_noise`` [m]. Without ``use_skin`` the skins never touch.
+    Gaussian noise of standard deviation ``position_noise`` [m].
     """
     by_sensor = {}
     for contact in contacts:
-        if use_skin or not sensors[contact['sensor_id']].skin:
-            by_sensor.setdefault(contact['sensor_id'], []).append(contact)
+        by_sensor.setdefault(contact['sensor_id'], []).append(contact)
     readings = []
     for sensor_id, sensor in enumerate(sensors):
         group = by_sensor.get(sensor_id, [])

@@ -40,8 +40,6 @@ class TactileNode(Node):
                                                      'Sim time between contact_cloud messages [s].',
                                                      minimum=0.0, maximum=3600.0))
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
-        self._use_skin = declare(self, 'use_skin', True, 'Sense the tactile skins of the phalanges and the palm '
-                                 '(false: only the fingertip and pad sensor links, for ablation).')
         if self._normal_source not in ('sensor', 'true'):
             raise ValueError(f"parameter 'normal_source' must be 'sensor' or 'true', got '{self._normal_source}'")
         if not urdf_path:
@@ -58,8 +56,8 @@ class TactileNode(Node):
         self.create_subscription(RawContactArray, 'raw_contacts', self._on_raw_contacts, LOCKSTEP)
         self.create_subscription(ExplorationStatus, 'exploration_status', self._on_status, LOCKSTEP)
         skins = sum(sensor.skin for sensor in self._sensors)
-        self.get_logger().info(f'{len(self._sensors) - skins} tactile sensors and {skins} skins'
-                               f'{"" if self._use_skin else " (off)"}, normals from {self._normal_source}')
+        self.get_logger().info(f'{len(self._sensors) - skins} tactile sensor links and {skins} skins, normals from '
+                               f'{self._normal_source}')
 
     def _on_raw_contacts(self, msg):
         stamp_ns = ns_from_time(msg.header.stamp)
@@ -81,7 +79,7 @@ class TactileNode(Node):
                     for i, v in enumerate(values) if valid[i]]
         rng = np.random.default_rng([self._seed, stamp_ns])
         readings = read_sensors(self._sensors, contacts, self._force_threshold, self._position_noise, rng,
-                                self._normal_source, self._use_skin)
+                                self._normal_source)
         stamp_s = stamp_ns / 1e9
         for r in readings:
             if r.in_contact:

@@ -45,8 +45,10 @@ def _collisions(link_name):
     return [(collision.find('geometry')[0], collision.find('origin')) for collision in link.findall('collision')]
 
 
-def test_packaged_urdf_is_the_generated_one():
+def test_packaged_urdfs_are_the_generated_ones():
     assert pathlib.Path(hd.default_urdf_path()).read_text() == URDF_TEXT
+    assert pathlib.Path(hd.default_urdf_path(skin=True)).read_text() == hd.build_urdf(
+        hd.HandDimensions(tactile_skin=True))
 
 
 def test_loads_in_pybullet_with_every_link_inertial_from_the_file(sim):
@@ -202,13 +204,16 @@ def test_dimensions_drive_the_model():
         "joint[@name='middle_abduction']/origin").get('xyz').split()[2]), -0.1)
 
 
-def test_every_phalanx_and_the_palm_carry_a_skin_that_follows_the_sensor_links():
-    sensors = sensors_from_urdf(URDF_TEXT)
+def test_the_skinned_hand_has_a_skin_on_every_phalanx_and_the_palm_after_the_sensor_links():
+    skinned = hd.HandDimensions(tactile_skin=True)
+    text = hd.build_urdf(skinned)
+    sensors = sensors_from_urdf(text)
     skins = [sensor.name for sensor in sensors if sensor.skin]
-    phalanges = {link.get('name') for link in ET.fromstring(URDF_TEXT).iter('link')
+    phalanges = {link.get('name') for link in ET.fromstring(text).iter('link')
                  if link.find('collision/geometry/cylinder') is not None and not link.get('name').endswith('_sensor')}
-    assert skins == hd.skinned_links() and set(skins) == phalanges | {'palm'}
-    assert [sensor.name for sensor in sensors[:len(hd.sensor_links(URDF_TEXT))]] == hd.sensor_links(URDF_TEXT)
-    bare = hd.build_urdf(hd.HandDimensions(tactile_skin=False))
-    assert not any(sensor.skin for sensor in sensors_from_urdf(bare)) and hd.skinned_links(
-        hd.HandDimensions(tactile_skin=False)) == []
+    assert skins == hd.skinned_links(skinned) and set(skins) == phalanges | {'palm'} and len(sensors) == 31
+    assert [sensor.name for sensor in sensors[:len(sensors) - len(skins)]] == hd.sensor_links(URDF_TEXT)
+    # The skins are all that differs: the same links, joints and shapes, so the same physics.
+    strip = [line for line in text.splitlines() if 'tactile_skin' not in line and 'Tactile skins' not in line]
+    assert strip == URDF_TEXT.splitlines()
+    assert not any(sensor.skin for sensor in sensors_from_urdf(URDF_TEXT)) and hd.skinned_links() == []

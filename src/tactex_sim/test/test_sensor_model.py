@@ -82,9 +82,6 @@ def test_palm_skin_normal_is_the_touched_face_and_its_location_the_strongest_con
     side['normal_force'] = 0.3
     np.testing.assert_allclose(read_sensors(sensors, [back, side], 0.05, 0.0, np.random.default_rng(0))[3].normal,
                                [0, -1, 0])
-    without = read_sensors(sensors, [back, side, contact(0, [0.0, 0.01, 0.0], 1.0)], 0.05, 0.0,
-                           np.random.default_rng(0), use_skin=False)
-    assert [r.in_contact for r in without] == [True, False, False, False]  # the tip still senses
 
 
 def test_force_threshold_location_weighting_and_noise():

@@ -112,7 +112,7 @@ def test_the_joints_follow_their_velocity_commands_in_free_space():
 def test_the_back_of_the_palm_is_sensed_by_its_skin_with_the_touched_face_for_normal():
     """The hanging hand moved backwards (−x) against the box's +x face: the palm's back touches it first."""
     box = resolve_object('box')
-    urdf = default_urdf_path()
+    urdf = default_urdf_path(skin=True)
     sensors = sensors_from_urdf(Path(urdf).read_text())
     sim = HandSimulation(urdf, box.mesh_path, box.scale, box.position, box.orientation,
                          {'arm_x': 0.05 + 0.0125 + 0.004, 'arm_z': 0.25 + 0.05}, PhysicsConfig())

@@ -1184,21 +1184,4 @@
       </geometry>
     </collision>
   </link>
-  <!-- Tactile skins: the surfaces of these links are sensed too (tactex sensor model). -->
-  <tactile_skin link="palm" />
-  <tactile_skin link="thumb_metacarpal" />
-  <tactile_skin link="thumb_proximal" />
-  <tactile_skin link="thumb_distal" />
-  <tactile_skin link="index_proximal" />
-  <tactile_skin link="index_middle" />
-  <tactile_skin link="index_distal" />
-  <tactile_skin link="middle_proximal" />
-  <tactile_skin link="middle_middle" />
-  <tactile_skin link="middle_distal" />
-  <tactile_skin link="ring_proximal" />
-  <tactile_skin link="ring_middle" />
-  <tactile_skin link="ring_distal" />
-  <tactile_skin link="little_proximal" />
-  <tactile_skin link="little_middle" />
-  <tactile_skin link="little_distal" />
 </robot>
