@@ -245,7 +245,7 @@ class Run:
                        context=self.context, domain_id=self.lease.domain_id,
                        signal_handler_options=SignalHandlerOptions.NO)  # Ctrl-C stays a KeyboardInterrupt here
         except RCLError as error:
-            raise ValueError(f'{error}') from None  # rcl's message names the file and the line
+            raise ValueError(str(error)) from None  # rcl's message names the file and the line
         try:
             self.monitor = _Monitor(self.context, self.options.namespace)
         except ValueError as error:
