@@ -109,27 +109,15 @@ def test_the_joints_follow_their_velocity_commands_in_free_space():
     assert _free_space_tracking_error(PhysicsConfig(solver_iterations=10)) > 0.5
 
 
-def test_the_back_of_the_palm_is_sensed_by_its_skin_with_the_touched_face_for_normal():
+def test_the_back_of_the_palm_is_sensed_by_its_skin_with_the_touched_face_for_normal(press_on_box):
     """The hanging hand moved backwards (−x) against the box's +x face: the palm's back touches it first."""
-    box = resolve_object('box')
     urdf = default_urdf_path(skin=True)
     sensors = sensors_from_urdf(Path(urdf).read_text())
-    sim = HandSimulation(urdf, box.mesh_path, box.scale, box.position, box.orientation,
-                         {'arm_x': 0.05 + 0.0125 + 0.004, 'arm_z': 0.25 + 0.05}, PhysicsConfig())
-    velocities = np.zeros(len(sim.joint_names))
-    velocities[sim.joint_names.index('arm_x')] = -0.02
-    contacts = []
-    try:
-        for _ in range(100):
-            sim.command(velocities)
-            sim.step()
-            contacts = sim.sensor_contacts()
-            if sum(c['normal_force'] for c in contacts) >= 0.05:
-                break
-    finally:
-        sim.close()
+    contacts, sensor_links = press_on_box({'arm_x': 0.05 + 0.0125 + 0.004, 'arm_z': 0.25 + 0.05}, 'arm_x',
+                                          until=lambda found: sum(c['normal_force'] for c in found) >= 0.05,
+                                          urdf=urdf)
     assert contacts and {c['sensor'] for c in contacts} == {'palm'}
-    palm = sim.sensor_links.index('palm')
+    palm = sensor_links.index('palm')
     assert sensors[palm].kind == 'box' and all(c['sensor_id'] == palm for c in contacts)
     reading = read_sensors(sensors, contacts, 0.05, 0.0, np.random.default_rng(0))[palm]
     assert reading.in_contact and reading.position[0] == pytest.approx(0.05, abs=5e-4)
