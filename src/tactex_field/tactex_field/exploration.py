@@ -6,7 +6,8 @@ Strategies:
   faces of a periodic triangulation, and cubically arranged attractive charges around every isolated contact
   (the corners in front of the touched surface); and, beyond the paper, large reconfigurations that move the
   hand on to the next viewpoint around the object, also when the exploration stalls (``reconfiguration``),
-  and optionally sources just beyond the open edges of the triangulated surface (``frontier_sources``).
+  a grid that grows where contacts show the object reaches beyond its estimated box (``grid_growth``), and
+  optionally sources just beyond the open edges of the triangulated surface (``frontier_sources``).
 - ``random``: the baseline: all RCPs head for one random target in the exploration space at a time (same
   hand, controller, speed limit and budget); a new target when an RCP reaches it, touches the object, or
   after a timeout.
@@ -17,7 +18,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from tactex_field.potential_field import DynamicPotentialField, ObjectEstimate, grid_sources, tangential
+from tactex_field.potential_field import DynamicPotentialField, ObjectEstimate, SourceGrid, tangential
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
 from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_points, hull_triangles,
                                      largest_face_centres, surface_triangles)
@@ -38,6 +39,12 @@ class ExplorationConfig:
     # 180 s, seeds 1-3, coverage@5mm: 0.615 / 0.594 / 0.535 at 1.0, 0.618 / 0.612 / 0.572 at 0.7,
     # 0.620 / 0.632 / 0.543 at 0.5).
     viewpoint_radius_scale: float = 0.7
+    # Beyond the paper: the grid grows a slab of growth_step on each face of its box that a contact comes within
+    # growth_band of (the object reaches beyond the estimate there), each face at most growth_limit.
+    grid_growth: bool = True           # dpf+refine
+    growth_band: float = 0.01
+    growth_step: float = 0.02
+    growth_limit: float = 0.06
     refine_period: float = 2.0
     refine_faces: int = 10
     # Beyond the paper, off by default: each ball-pivoting triangulation also adds sources this far beyond the
@@ -93,8 +100,9 @@ class Exploration:
         self.strategy = strategy
         self.config = config
         self.estimate = estimate
-        self._grid = grid_sources(self.estimate, field_config.grid_spacing, field_config.grid_margin)
-        self.field = DynamicPotentialField(self._grid, field_config)
+        self._grid = SourceGrid(self.estimate, field_config.grid_spacing, field_config.grid_margin)
+        self.field = DynamicPotentialField(self._grid.points, field_config)
+        self._grow = strategy == 'dpf+refine' and config.grid_growth
         self._refine = strategy == 'dpf+refine' and config.refinement
         self._isolated = strategy == 'dpf+refine' and config.isolated_contacts
         self.observer = ReconfigurationObserver(reconfiguration, strategy == 'dpf+refine' and config.viewpoints)
@@ -142,6 +150,8 @@ class Exploration:
         deleted, inserted = self.field.observe(rcp_positions, rcp_in_contact, contact_positions, contact_normals)
         self._progress += deleted + len(inserted)
         self._inserted += len(inserted)
+        if self._grow and inserted:
+            self._grow_grid(np.asarray(contact_positions)[inserted])
         if self._isolated:
             for index in inserted:
                 self._charge_isolated(np.asarray(contact_positions[index]), np.asarray(contact_normals[index]))
@@ -185,6 +195,15 @@ class Exploration:
         self.field.config = replace(c, explored_radius=max(c.explored_radius * scale, c.repulsive_spacing),
                                     deletion_radius=max(c.deletion_radius * scale, c.repulsive_spacing))
 
+    def _grow_grid(self, contacts):
+        """Extend the grid where new contacts come close to its box; new points within the explored radius of a
+        contact are known surface already and are left out."""
+        c = self.config
+        points = self._grid.grow(contacts, c.growth_band, c.growth_step, c.growth_limit)
+        if len(points):
+            distances = np.linalg.norm(points[:, None] - self.field.repulsive[None], axis=2).min(axis=1)
+            self.field.add_attractive(points[distances >= self.field.config.explored_radius])
+
     def _charge_isolated(self, contact, normal):
         """Attractive charges at the corners of a cube around a new contact that has no other contact nearby.
 
@@ -203,7 +222,7 @@ class Exploration:
             np.any(np.linalg.norm(positions - self._target, axis=1) < self.config.random_reach_radius)
             or np.any(rcp_in_contact) or t - self._target_since >= self.config.random_target_timeout)
         if self._target is None or reached:
-            self._target = self._grid[self._rng.integers(len(self._grid))]
+            self._target = self._grid.points[self._rng.integers(len(self._grid.points))]
             self._target_since = t
         heading = self._target - positions  # straight for the target at the speed limit
         distance = np.maximum(np.linalg.norm(heading, axis=1, keepdims=True), 1e-9)

@@ -44,6 +44,10 @@ EXPLORATION_DESCRIPTIONS = {
     'viewpoints': 'Large reconfigurations move on to the next viewpoint (the vmc node\'s start configurations), '
                   'also when the exploration stalls (dpf+refine).',
     'viewpoint_radius_scale': 'Each viewpoint change scales explored_radius and deletion_radius by this.',
+    'grid_growth': 'Grow the grid by a slab on each face of its box a contact comes close to (dpf+refine).',
+    'growth_band': 'A contact this close to a face of the grid box grows the grid there [m] ...',
+    'growth_step': '... by this much [m] ...',
+    'growth_limit': '... each face at most this far beyond the initial box [m].',
     'refine_period': 'Sim time between triangulations [s].',
     'refine_faces': 'Attractive sources added per triangulation (largest faces).',
     'frontier_sources': 'Attractive sources added per ball-pivoting triangulation beyond its open edges (0: off).',

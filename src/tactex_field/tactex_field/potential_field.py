@@ -53,13 +53,56 @@ class ObjectEstimate:
         return ObjectEstimate(self.center + rng.normal(0.0, position_noise, 3), rotation.as_quat(), size)
 
 
-def grid_sources(estimate, spacing, margin):
-    """Attractive source positions: a uniform grid filling the estimated box grown by ``margin``."""
-    half = np.asarray(estimate.size) / 2.0 + margin
-    axes = [np.arange(-h, h + 1e-9, spacing) for h in half]
-    axes = [a - (a[-1] + a[0]) / 2.0 for a in axes]  # centre the grid in the box
-    local = np.stack(np.meshgrid(*axes, indexing='ij'), axis=-1).reshape(-1, 3)
-    return Rotation.from_quat(estimate.orientation).apply(local) + np.asarray(estimate.center)
+class SourceGrid:
+    """The lattice of the initial attractive sources: a uniform grid filling the estimated box grown by ``margin``,
+    along the estimate's axes; ``grow`` extends the box where contacts show the object reaches beyond it.
+
+    The estimate is a camera's guess; when it lies a few centimetres off, the box misses part of the object and
+    no source ever draws a fingertip there. A contact within ``band`` of a face of the box means the surface
+    comes that close to the face and may go on beyond it, so the lattice gains a slab on that face.
+    """
+
+    def __init__(self, estimate, spacing, margin):
+        self.spacing = float(spacing)
+        self._rotation = Rotation.from_quat(estimate.orientation)
+        self._center = np.asarray(estimate.center, dtype=float)
+        half = np.asarray(estimate.size) / 2.0 + margin
+        axes = [np.arange(-h, h + 1e-9, spacing) for h in half]
+        axes = [a - (a[-1] + a[0]) / 2.0 for a in axes]  # centre the grid in the box
+        self._origin = np.array([a[0] for a in axes])    # local coordinate of lattice index 0 per axis
+        self.lower = np.zeros(3, dtype=int)               # inclusive lattice index range per axis
+        self.upper = np.array([len(a) - 1 for a in axes])
+        self._initial = np.stack([self.lower, self.upper], axis=1)
+        self.points = self._world(np.stack(np.meshgrid(*axes, indexing='ij'), axis=-1).reshape(-1, 3))
+
+    def _world(self, local):
+        return self._rotation.apply(local) + self._center
+
+    def grow(self, contacts, band, step, limit):
+        """Extend the box by ``step`` on every face that one of ``contacts`` (n×3) lies within ``band`` of or
+        beyond, each face at most ``limit`` beyond the initial box; return the new lattice points (m×3)."""
+        contacts = np.asarray(contacts, dtype=float).reshape(-1, 3)
+        if not len(contacts):
+            return np.zeros((0, 3))
+        local = self._rotation.inv().apply(contacts - self._center)
+        slab, room = max(1, int(round(step / self.spacing))), int(np.floor(limit / self.spacing + 1e-9))
+        added = []
+        for axis in range(3):
+            for side, bound, sign in ((0, self.lower, -1), (1, self.upper, 1)):
+                face = self._origin[axis] + self.spacing * bound[axis]
+                grown = sign * (bound[axis] - self._initial[axis, side])
+                if grown >= room or not np.any(sign * (local[:, axis] - face) > -band):
+                    continue
+                count = min(slab, room - grown)
+                lower, upper = self.lower.copy(), self.upper.copy()
+                if side:
+                    lower[axis], upper[axis] = bound[axis] + 1, bound[axis] + count
+                else:
+                    lower[axis], upper[axis] = bound[axis] - count, bound[axis] - 1
+                bound[axis] += sign * count
+                axes = [self._origin[k] + self.spacing * np.arange(lower[k], upper[k] + 1) for k in range(3)]
+                added.append(self._world(np.stack(np.meshgrid(*axes, indexing='ij'), axis=-1).reshape(-1, 3)))
+        return np.vstack(added) if added else np.zeros((0, 3))
 
 
 def tangential(velocities, normals, in_contact):

@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
-from tactex_field.exploration import Exploration, validate_goal
-from tactex_field.potential_field import DynamicPotentialField, FieldConfig, ObjectEstimate, grid_sources, tangential
+from tactex_field.exploration import Exploration, ExplorationConfig, validate_goal
+from tactex_field.potential_field import DynamicPotentialField, FieldConfig, ObjectEstimate, SourceGrid, tangential
 
 
 def random_field(seed=0):
@@ -40,10 +41,35 @@ def test_single_attractive_source_pulls_and_repulsive_pushes():
 
 def test_grid_covers_the_estimated_box_plus_margin():
     estimate = ObjectEstimate(np.array([0.1, 0.2, 0.3]), np.array([0, 0, 0, 1.0]), np.array([0.2, 0.1, 0.06]))
-    sources = grid_sources(estimate, 0.02, 0.01)
+    sources = SourceGrid(estimate, 0.02, 0.01).points
     np.testing.assert_allclose(sources.mean(axis=0), estimate.center, atol=1e-9)
     extent = sources.max(axis=0) - sources.min(axis=0)
     assert np.all(extent <= estimate.size + 0.02 + 1e-9) and np.all(extent >= estimate.size + 0.02 - 0.02)
+
+
+def test_the_grid_grows_a_slab_on_each_face_a_contact_comes_close_to_up_to_its_limit():
+    rotation = Rotation.from_euler('z', 0.3)
+    estimate = ObjectEstimate(np.array([0.1, 0.2, 0.3]), rotation.as_quat(), np.array([0.1, 0.06, 0.04]))
+    grid = SourceGrid(estimate, 0.01, 0.02)
+    initial = rotation.inv().apply(grid.points - estimate.center)
+    bottom = initial[:, 2].min()
+    assert grid.grow(rotation.apply([[0.0, 0.0, bottom + 0.02]]) + estimate.center, 0.01, 0.02, 0.05).shape == (0, 3)
+    added = rotation.inv().apply(grid.grow(rotation.apply([[0.0, 0.0, bottom + 0.005]]) + estimate.center,
+                                           0.01, 0.02, 0.05) - estimate.center)
+    # two layers below the old bottom, on the same lattice, over the whole face
+    np.testing.assert_allclose(np.unique(added[:, 2].round(9)), [bottom - 0.02, bottom - 0.01], atol=1e-9)
+    assert len(added) == 2 * len(np.unique(initial[:, :2].round(9), axis=0))
+    lattice = np.concatenate([initial, added])
+    assert len(np.unique(lattice.round(9), axis=0)) == len(lattice)
+    # a contact beyond a corner grows two faces; the second slab spans the first one's new rows too
+    corner = rotation.apply([[initial[:, 0].max() + 0.01, 0.0, bottom - 0.02]]) + estimate.center
+    both = rotation.inv().apply(grid.grow(corner, 0.01, 0.02, 0.05) - estimate.center)
+    assert both[:, 0].max() == pytest.approx(initial[:, 0].max() + 0.02)
+    assert both[:, 2].min() == pytest.approx(bottom - 0.04)
+    # each face stops at the limit beyond the initial box (here 5 layers)
+    for _ in range(5):
+        grid.grow(rotation.apply([[0.0, 0.0, -1.0]]) + estimate.center, 0.01, 0.02, 0.05)
+    assert grid.lower[2] == -5
 
 
 def test_sources_passed_without_contact_are_deleted_and_contacts_insert_repulsive_sources():
@@ -95,6 +121,23 @@ def test_corrupted_estimate_is_seeded_and_the_exploration_keeps_the_goal_estimat
     run = Exploration(a, 10**9, 3, 'dpf', FieldConfig())
     assert run.estimate is a  # the field adds no noise of its own: the estimate is the client's
     np.testing.assert_allclose(run.field.attractive.mean(axis=0), a.center, atol=1e-9)
+
+
+def test_dpf_refine_grows_its_grid_below_a_contact_at_the_bottom_of_the_box_and_dpf_does_not():
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    contact, down = np.array([[0.0, 0.0, -0.065]]), np.array([[0.0, 0.0, -1.0]])  # 5 mm above the grid's bottom
+    counts = {}
+    for strategy in ('dpf', 'dpf+refine'):
+        config = ExplorationConfig(refine_period=1e9, isolated_contacts=False)
+        run = Exploration(estimate, 10**12, 0, strategy, FieldConfig(), config)
+        before = run.field.attractive.copy()
+        run.step(0, np.full((1, 3), 1.0), [0.0], 0.0, [False], np.zeros((1, 3)), contact, down)
+        counts[strategy] = len(run.field.attractive) - len(before)
+        new = run.field.attractive[~np.isin(run.field.attractive, before).all(axis=1)]
+    assert counts['dpf'] <= 0  # only deletions
+    assert len(new) > 0 and np.all(new[:, 2] < before[:, 2].min() - 1e-9)  # a slab below the old bottom ...
+    assert np.all(np.linalg.norm(new - contact, axis=1) >= FieldConfig().explored_radius)  # ... not at the contact
+    assert np.unique(new[:, 2].round(9)).tolist() == pytest.approx([-0.09, -0.08])
 
 
 def test_exploration_ends_on_the_budget():
