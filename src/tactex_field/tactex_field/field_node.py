@@ -264,8 +264,10 @@ class FieldNode(Node):
         return result
 
     def _grid_size_error(self, size):
-        cells = np.prod(np.floor((size + 2 * self._config.grid_margin) / self._config.grid_spacing) + 1)
-        return '' if cells <= 200_000 else (f'the estimate needs {int(cells)} grid sources (limit 200000); '
+        # counted with the box grown by growth_limit on every face, the most grid_growth can add
+        grown = self._exploration.growth_limit if self._exploration.grid_growth else 0.0
+        cells = np.prod(np.floor((size + 2 * (self._config.grid_margin + grown)) / self._config.grid_spacing) + 1)
+        return '' if cells <= 200_000 else (f'the estimate needs up to {int(cells)} grid sources (limit 200000); '
                                             'raise grid_spacing')
 
     def _finish(self, reason, stamp_ns, message=''):

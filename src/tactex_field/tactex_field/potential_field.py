@@ -59,7 +59,8 @@ class SourceGrid:
 
     The estimate is a camera's guess; when it lies a few centimetres off, the box misses part of the object and
     no source ever draws a fingertip there. A contact within ``band`` of a face of the box means the surface
-    comes that close to the face and may go on beyond it, so the lattice gains a slab on that face.
+    comes that close to the face and may go on beyond it, so the lattice gains a slab on that face. ``points``
+    stays the initial lattice (the random baseline draws its targets from it); ``grow`` returns the new points.
     """
 
     def __init__(self, estimate, spacing, margin):
