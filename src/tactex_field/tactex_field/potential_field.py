@@ -74,9 +74,11 @@ class SourceGrid:
         self.lower = np.zeros(3, dtype=int)               # inclusive lattice index range per axis
         self.upper = np.array([len(a) - 1 for a in axes])
         self._initial = np.stack([self.lower, self.upper], axis=1)
-        self.points = self._world(np.stack(np.meshgrid(*axes, indexing='ij'), axis=-1).reshape(-1, 3))
+        self.points = self._lattice(axes)
 
-    def _world(self, local):
+    def _lattice(self, axes):
+        """World positions of every combination of the local coordinates ``axes`` (one array per axis)."""
+        local = np.stack(np.meshgrid(*axes, indexing='ij'), axis=-1).reshape(-1, 3)
         return self._rotation.apply(local) + self._center
 
     def grow(self, contacts, band, step, limit):
@@ -101,8 +103,8 @@ class SourceGrid:
                 else:
                     lower[axis], upper[axis] = bound[axis] - count, bound[axis] - 1
                 bound[axis] += sign * count
-                axes = [self._origin[k] + self.spacing * np.arange(lower[k], upper[k] + 1) for k in range(3)]
-                added.append(self._world(np.stack(np.meshgrid(*axes, indexing='ij'), axis=-1).reshape(-1, 3)))
+                added.append(self._lattice([self._origin[k] + self.spacing * np.arange(lower[k], upper[k] + 1)
+                                            for k in range(3)]))
         return np.vstack(added) if added else np.zeros((0, 3))
 
 
