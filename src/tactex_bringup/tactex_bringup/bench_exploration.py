@@ -47,15 +47,16 @@ def final_point_set(bag):
     return points, stamps - exploration_start(bag)
 
 
-def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag=''):
-    """One exploration (node parameters from ``params_file``, default config); returns its summary dict (or an
-    error entry)."""
+def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag='', skin=False):
+    """One exploration (node parameters from ``params_file``, default config; the skinned hand if ``skin``);
+    returns its summary dict (or an error entry)."""
     bag = runs_dir / f'{object_name}-{strategy}-seed{seed}{tag}'
     shutil.rmtree(bag, ignore_errors=True)
     summary_path = runs_dir / f'{object_name}-{strategy}-seed{seed}{tag}.json'
     command = [sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', object_name, '--strategy',
                strategy, '--seed', str(seed), '--sim-time', str(sim_time), '--bag', str(bag), '--summary',
-               str(summary_path), '--no-progress'] + (['--params-file', str(params_file)] if params_file else [])
+               str(summary_path), '--no-progress'] + (['--params-file', str(params_file)] if params_file else []) \
+        + (['--skin'] if skin else [])
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         return {'object': object_name, 'strategy': strategy, 'seed': seed, 'error': result.stderr.strip()[-500:]}
@@ -117,10 +118,17 @@ def aggregate(runs, strategies, objects):
     return table, ratios
 
 
-def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo):
+def _variant(params_file, skin):
+    """How the runs differ from the default configuration, in words ('' for none)."""
+    parts = ([f'parameters {params_file}'] if params_file else []) + (['the skinned hand'] if skin else [])
+    return ', '.join(parts)
+
+
+def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant=''):
     """The result table as markdown; ``solo`` = (object, seed, {'pipelined': RTF, 'strict': RTF}) of the runs
-    alone on the machine."""
+    alone on the machine; ``variant`` names what differs from the default configuration."""
     lines = [f'# Exploration benchmark ({sim_time:g} s sim, seeds {", ".join(map(str, seeds))}; medians)', '',
+             *([f'Variant: {variant}.', ''] if variant else []),
              f'RTF: real-time factor with {jobs} explorations at once on {os.cpu_count()} cores.', '',
              '| object / strategy | runs | cov@5mm | cov@10mm | cov@5mm 60 s | density CV | small / large reconf. '
              '| RTF | contacts | T_min [s] | T_95 [s] | T_min/T_95 |', '|' + '---|' * 12]
@@ -171,36 +179,39 @@ def plot(out_dir, runs, table, strategies, objects, times):
         plt.close(figure)
 
 
-def _default_params():
+def _params(params_file=None):
+    """The node parameters of ``params_file`` (default: the default parameter file) as a dict."""
     import yaml
     from tactex_bringup.orchestrator import default_params_file
-    return yaml.safe_load(default_params_file().read_text())
+    return yaml.safe_load(Path(params_file or default_params_file()).read_text())
 
 
-def configured_max_speed():
-    """The field's max_speed from the default parameter file (the v_max of T_min)."""
-    return float(_default_params()['/**/field']['ros__parameters']['max_speed'])
+def configured_max_speed(params_file=None):
+    """The field's max_speed from the parameter file (the v_max of T_min)."""
+    return float(_params(params_file)['/**/field']['ros__parameters']['max_speed'])
 
 
-def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0):
-    """{'strict': RTF, 'pipelined': RTF} of one dpf+refine exploration alone on the machine, with the default
-    strict lockstep and with the pipelined one (sim parameter pipelined: true)."""
+def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_file=None, skin=False):
+    """{'strict': RTF, 'pipelined': RTF} of one dpf+refine exploration alone on the machine, with the
+    parameters' strict lockstep and with the pipelined one (sim parameter pipelined: true)."""
     import yaml
-    params = _default_params()
+    params = _params(params_file)
     params['/**/sim']['ros__parameters']['pipelined'] = True
     pipelined_file = runs_dir / 'pipelined-lockstep.yaml'
     pipelined_file.write_text(yaml.safe_dump(params))
     factors = {}
-    for label, params_file in (('strict', None), ('pipelined', pipelined_file)):
-        summary = run_one(object_name, 'dpf+refine', seed, sim_time, runs_dir, params_file, tag=f'-solo-{label}')
+    for label, run_params in (('strict', params_file), ('pipelined', pipelined_file)):
+        summary = run_one(object_name, 'dpf+refine', seed, sim_time, runs_dir, run_params, tag=f'-solo-{label}',
+                          skin=skin)
         factors[label] = summary.get('real_time_factor')
     return factors
 
 
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
-                  jobs=2, log=print):
-    """Run the whole benchmark and write its results; returns (table, ratios)."""
-    v_max = configured_max_speed()
+                  jobs=2, log=print, params_file=None, skin=False):
+    """Run the whole benchmark and write its results; returns (table, ratios). ``params_file`` replaces the
+    default node parameters and ``skin`` gives every run the skinned hand (a variant's benchmark)."""
+    v_max = configured_max_speed(params_file)
     out_dir = Path(out_dir)
     runs_dir = out_dir.parent / 'runs'
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -209,7 +220,7 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
     times = np.arange(0.0, sim_time + 1e-9, 5.0)
     runs = []
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        for summary in pool.map(lambda job: run_one(*job, sim_time, runs_dir), plan):
+        for summary in pool.map(lambda job: run_one(*job, sim_time, runs_dir, params_file, skin=skin), plan):
             if 'error' in summary:
                 log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: FAILED {summary['error']}")
                 runs.append(summary)
@@ -218,14 +229,15 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
             log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: coverage@5mm "
                 f"{summary['coverage_5mm']:.3f}, RTF {summary['real_time_factor']}")
     table, ratios = aggregate(runs, strategies, objects)
-    solo = solo_real_time_factors(runs_dir, objects[0], seeds[0])
+    solo = solo_real_time_factors(runs_dir, objects[0], seeds[0], params_file=params_file, skin=skin)
     log(f'{objects[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}')
     if solo['pipelined'] and solo['strict']:
         ratios['real-time factor alone, pipelined / strict lockstep'] = solo['pipelined'] / solo['strict']
     (out_dir / 'exploration.json').write_text(json.dumps(
-        {'sim_time_s': sim_time, 'seeds': list(seeds), 'jobs': jobs, 'times_s': times.tolist(), 'runs': runs,
+        {'sim_time_s': sim_time, 'seeds': list(seeds), 'jobs': jobs, 'params_file': params_file and str(params_file),
+         'skin': skin, 'times_s': times.tolist(), 'runs': runs,
          'medians': table, 'ratios': ratios, 'solo_real_time_factor': solo}, indent=1))
     write_markdown(out_dir / 'exploration.md', table, ratios, sim_time, seeds, jobs,
-                   (objects[0], seeds[0], solo))
+                   (objects[0], seeds[0], solo), variant=_variant(params_file, skin))
     plot(out_dir, runs, table, strategies, objects, times)
     return table, ratios

@@ -2,6 +2,7 @@
 
 import argparse
 import math
+from pathlib import Path
 import signal
 import sys
 
@@ -74,6 +75,8 @@ def build_parser():
     exploration.add_argument('--sim-time', type=_positive, default=180.0)
     exploration.add_argument('--jobs', type=int, default=2, help='explorations run at once')
     exploration.add_argument('--out', default='bench/results')
+    exploration.add_argument('--params-file', help='node parameters of every run (default config/tactex.yaml)')
+    exploration.add_argument('--skin', action='store_true', help='every run with the skinned hand')
     exploration.set_defaults(handler=_bench_exploration)
 
     from tactex_bringup import cli_grasp, cli_recog, cli_tools
@@ -90,8 +93,10 @@ def _bench_exploration(args, console):
         resolve_object(spec)  # an unknown object fails now, in one line, not after an hour of runs
     if args.jobs < 1:
         raise ValueError(f'--jobs must be at least 1, got {args.jobs}')
+    if args.params_file and not Path(args.params_file).is_file():
+        raise ValueError(f'--params-file {args.params_file}: no such file')
     _, ratios = run_benchmark(args.out, args.strategies, args.objects, args.seeds, args.sim_time, args.jobs,
-                              log=console.print)
+                              log=console.print, params_file=args.params_file, skin=args.skin)
     for key, value in ratios.items():
         console.print(f'{key}: {value:.3f}')
     console.print(f'results in {args.out}/exploration.md')
