@@ -87,14 +87,21 @@ def build_parser():
 
 
 def _bench_exploration(args, console):
-    from tactex_bringup.bench_exploration import run_benchmark
+    import yaml
+    from tactex_bringup.bench_exploration import configured_max_speed, run_benchmark
     from tactex_sim.objects import resolve_object
     for spec in args.objects:
         resolve_object(spec)  # an unknown object fails now, in one line, not after an hour of runs
     if args.jobs < 1:
         raise ValueError(f'--jobs must be at least 1, got {args.jobs}')
-    if args.params_file and not Path(args.params_file).is_file():
-        raise ValueError(f'--params-file {args.params_file}: no such file')
+    if args.params_file:
+        if not Path(args.params_file).is_file():
+            raise ValueError(f'--params-file {args.params_file}: no such file')
+        try:
+            configured_max_speed(args.params_file)
+        except (yaml.YAMLError, KeyError, TypeError, ValueError) as error:
+            raise ValueError(f'--params-file {args.params_file}: not a tactex parameter file (no /**/field '
+                             f'max_speed: {error!r})') from None
     _, ratios = run_benchmark(args.out, args.strategies, args.objects, args.seeds, args.sim_time, args.jobs,
                               log=console.print, params_file=args.params_file, skin=args.skin)
     for key, value in ratios.items():

@@ -32,7 +32,10 @@ def test_the_markdown_names_the_variant(tmp_path):
     assert 'Variant' not in (tmp_path / 'b.md').read_text()
 
 
-def test_a_missing_parameter_file_is_refused_before_any_run(tmp_path, capsys):
-    missing = tmp_path / 'nope.yaml'
-    assert main(['bench', 'exploration', '--params-file', str(missing)]) == 2
-    assert str(missing) in capsys.readouterr().err
+def test_a_missing_or_foreign_parameter_file_is_refused_before_any_run(tmp_path, capsys):
+    missing, foreign, broken = tmp_path / 'nope.yaml', tmp_path / 'foreign.yaml', tmp_path / 'broken.yaml'
+    foreign.write_text('/**/sim:\n  ros__parameters: {}\n')
+    broken.write_text('{unclosed: [\n')
+    for path in (missing, foreign, broken):
+        assert main(['bench', 'exploration', '--params-file', str(path)]) == 2
+        assert str(path) in capsys.readouterr().err
