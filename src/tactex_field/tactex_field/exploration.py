@@ -18,7 +18,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from tactex_field.potential_field import DynamicPotentialField, ObjectEstimate, SourceGrid, tangential
+from tactex_field.potential_field import (DynamicPotentialField, ObjectEstimate, SourceGrid, min_squared_distance,
+                                          tangential)
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
 from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_points, hull_triangles,
                                      largest_face_centres, surface_triangles)
@@ -201,8 +202,8 @@ class Exploration:
         c = self.config
         points = self._grid.grow(contacts, c.growth_band, c.growth_step, c.growth_limit)
         if len(points):
-            distances = np.linalg.norm(points[:, None] - self.field.repulsive[None], axis=2).min(axis=1)
-            self.field.add_attractive(points[distances >= self.field.config.explored_radius])
+            far = min_squared_distance(points, self.field.repulsive) >= self.field.config.explored_radius ** 2
+            self.field.add_attractive(points[far])
 
     def _charge_isolated(self, contact, normal):
         """Attractive charges at the corners of a cube around a new contact that has no other contact nearby.

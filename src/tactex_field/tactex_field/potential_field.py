@@ -183,16 +183,16 @@ class DynamicPotentialField:
                 if len(probes):  # a handful of probes: a dense distance matrix beats building a tree
                     own = self._own_radii[:, column]
                     limit = np.where(np.isfinite(own), own, radius)
-                    keep &= _min_squared_distance(self.attractive, probes) >= limit ** 2
+                    keep &= min_squared_distance(self.attractive, probes) >= limit ** 2
             self.attractive = self.attractive[keep]
             self._own_radii = self._own_radii[keep]
         # A contact far enough from the known sources may still be too close to one inserted before it this step.
         spacing2 = c.repulsive_spacing ** 2
-        far = _min_squared_distance(contacts, self.repulsive) >= spacing2 if len(self.repulsive) \
+        far = min_squared_distance(contacts, self.repulsive) >= spacing2 if len(self.repulsive) \
             else np.ones(len(contacts), dtype=bool)
         inserted = []
         for index in np.flatnonzero(far):
-            if inserted and _min_squared_distance(contacts[[index]], contacts[inserted])[0] < spacing2:
+            if inserted and min_squared_distance(contacts[[index]], contacts[inserted])[0] < spacing2:
                 continue
             inserted.append(int(index))
         self.repulsive = np.vstack([self.repulsive, contacts[inserted]])
@@ -202,7 +202,7 @@ class DynamicPotentialField:
         return before - len(self.attractive), inserted
 
 
-def _min_squared_distance(points, probes):
+def min_squared_distance(points, probes):
     """Per row of ``points`` (n×3), the squared distance to the nearest of ``probes`` (m×3, m > 0)."""
     offset = points[:, None, :] - probes[None]
     return np.einsum('ijk,ijk->ij', offset, offset).min(axis=1)
