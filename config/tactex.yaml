@@ -41,7 +41,9 @@
     max_speed: 0.15           # [m/s]; with grid_spacing 0.01 tuned on the receiver (dpf+refine, seed 1, 60 s):
                               # 0.08 m/s and 0.015 m gave coverage@5mm 0.30, 0.15 m/s and 0.01 m give 0.53
     attractive_charge: 1.0
-    repulsive_charge: 0.5
+    repulsive_charge: 0.25    # with the skinned hand, receiver dpf+refine 180 s seeds 1-10 mean 0.893 (0.5: 0.816);
+                              # the plain hand's best is 0.5 (bench/variants/plain-hand.yaml)
+    isolated_contacts: false  # ExplorationConfig: with the skinned hand they cost the first minute
     softening: 0.005
     deletion_radius: 0.015
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,

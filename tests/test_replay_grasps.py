@@ -28,7 +28,7 @@ DOMAIN = 96
 @pytest.mark.timeout(900)
 def test_replayed_bag_gives_the_ranking_of_its_final_point_set(tmp_path, run_tactex):
     bag = tmp_path / 'bag'
-    # a run whose final set yields affordances (deterministic: 3 on this box run)
+    # a run whose final set yields affordances
     explored = run_tactex('explore', '--object', 'box', '--strategy', 'dpf', '--sim-time', '60', '--seed', '1',
                           '--bag', str(bag), '--no-progress')
     assert explored.returncode == 0, explored.stderr

@@ -1,5 +1,6 @@
-# Variant of config/tactex.yaml for `tactex bench exploration --skin --params-file` (README, Status): the one
-# difference is the field's repulsive_charge, 0.25 in place of 0.5.
+# Variant of config/tactex.yaml for `tactex bench exploration --params-file` (README, Status): the one
+# difference is the isolated-contact charges, on (the configuration of bench/results/variants/
+# skin-repulsive-0.25, measured when the plain hand was the default and this the variant).
 # Default parameters of the tactex graph, keyed by node name (any namespace). The orchestrator passes this
 # file to every node, then a run file with the run's own values (URDF, object, seed, start pose).
 /**/orchestrator:
@@ -44,6 +45,7 @@
                               # 0.08 m/s and 0.015 m gave coverage@5mm 0.30, 0.15 m/s and 0.01 m give 0.53
     attractive_charge: 1.0
     repulsive_charge: 0.25
+    isolated_contacts: true
     softening: 0.005
     deletion_radius: 0.015
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,

@@ -47,8 +47,8 @@ def final_point_set(bag):
     return points, stamps - exploration_start(bag)
 
 
-def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag='', skin=False):
-    """One exploration (node parameters from ``params_file``, default config; the skinned hand if ``skin``);
+def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag='', skin=True):
+    """One exploration (node parameters from ``params_file``, default config; the plain hand unless ``skin``);
     returns its summary dict (or an error entry)."""
     bag = runs_dir / f'{object_name}-{strategy}-seed{seed}{tag}'
     shutil.rmtree(bag, ignore_errors=True)
@@ -56,7 +56,7 @@ def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, t
     command = [sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', object_name, '--strategy',
                strategy, '--seed', str(seed), '--sim-time', str(sim_time), '--bag', str(bag), '--summary',
                str(summary_path), '--no-progress'] + (['--params-file', str(params_file)] if params_file else []) \
-        + (['--skin'] if skin else [])
+        + ([] if skin else ['--no-skin'])
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         return {'object': object_name, 'strategy': strategy, 'seed': seed, 'error': result.stderr.strip()[-500:]}
@@ -120,7 +120,7 @@ def aggregate(runs, strategies, objects):
 
 def _variant(params_file, skin):
     """How the runs differ from the default configuration, in words ('' for none)."""
-    parts = ([f'parameters {params_file}'] if params_file else []) + (['the skinned hand'] if skin else [])
+    parts = ([f'parameters {params_file}'] if params_file else []) + ([] if skin else ['the hand without skins'])
     return ', '.join(parts)
 
 
@@ -191,7 +191,7 @@ def configured_max_speed(params_file=None):
     return float(_params(params_file)['/**/field']['ros__parameters']['max_speed'])
 
 
-def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_file=None, skin=False):
+def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_file=None, skin=True):
     """{'strict': RTF, 'pipelined': RTF} of one dpf+refine exploration alone on the machine, with the
     parameters' strict lockstep and with the pipelined one (sim parameter pipelined: true)."""
     import yaml
@@ -208,9 +208,9 @@ def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_fi
 
 
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
-                  jobs=2, log=print, params_file=None, skin=False):
+                  jobs=2, log=print, params_file=None, skin=True):
     """Run the whole benchmark and write its results; returns (table, ratios). ``params_file`` replaces the
-    default node parameters and ``skin`` gives every run the skinned hand (a variant's benchmark)."""
+    default node parameters and ``skin`` False gives every run the plain hand (a variant's benchmark)."""
     v_max = configured_max_speed(params_file)
     out_dir = Path(out_dir)
     runs_dir = out_dir.parent / 'runs'

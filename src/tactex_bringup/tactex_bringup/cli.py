@@ -50,8 +50,9 @@ def build_parser():
     explore.add_argument('--viewpoints', type=int, choices=range(1, 5), default=4, metavar='{1..4}',
                          help='start configurations around the object that large reconfigurations of dpf+refine '
                               'cycle through (default 4; 1: always back to the start, as in the paper)')
-    explore.add_argument('--skin', action='store_true',
-                         help='the hand with tactile skins on its phalanges and palm (default: tips and pads only)')
+    explore.add_argument('--skin', action=argparse.BooleanOptionalAction, default=True,
+                         help='the hand with tactile skins on its phalanges and palm (default); --no-skin: the '
+                              'sensors of the fingertips and the palm pad only, as in the paper')
     explore.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
     explore.add_argument('--summary', help='also write the summary JSON here')
     explore.add_argument('--realtime', action='store_true', help='pace the simulation to the wall clock')
@@ -76,7 +77,8 @@ def build_parser():
     exploration.add_argument('--jobs', type=int, default=2, help='explorations run at once')
     exploration.add_argument('--out', default='bench/results')
     exploration.add_argument('--params-file', help='node parameters of every run (default config/tactex.yaml)')
-    exploration.add_argument('--skin', action='store_true', help='every run with the skinned hand')
+    exploration.add_argument('--skin', action=argparse.BooleanOptionalAction, default=True,
+                             help='every run with the skinned hand (default; --no-skin: the plain hand)')
     exploration.set_defaults(handler=_bench_exploration)
 
     from tactex_bringup import cli_grasp, cli_recog, cli_tools

@@ -66,7 +66,7 @@ class ExploreOptions:
     realtime: bool = False
     strategy: str = 'dpf+refine'
     viewpoints: int = 4        # start configurations around the object a large reconfiguration cycles through
-    skin: bool = False         # the hand variant with tactile skins on its phalanges and palm
+    skin: bool = True          # tactile skins on the phalanges and palm (False: tip and palm pads only)
     namespace: str = '/tactex'
     params_file: str | None = None
     discovery_range: str = 'LOCALHOST'

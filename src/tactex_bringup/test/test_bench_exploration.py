@@ -15,20 +15,20 @@ def test_a_variant_benchmark_passes_its_parameters_and_hand_to_every_run(tmp_pat
 
     monkeypatch.setattr(bench_exploration.subprocess, 'run', fake_run)
     params = tmp_path / 'variant.yaml'
-    entry = bench_exploration.run_one('receiver', 'dpf', 3, 1.0, tmp_path, params, skin=True)
+    entry = bench_exploration.run_one('receiver', 'dpf', 3, 1.0, tmp_path, params, skin=False)
     assert entry == {'object': 'receiver', 'strategy': 'dpf', 'seed': 3, 'error': 'no graph here'}
     command = commands[0]
-    assert command[command.index('--params-file') + 1] == str(params) and '--skin' in command
+    assert command[command.index('--params-file') + 1] == str(params) and '--no-skin' in command
     bench_exploration.run_one('receiver', 'dpf', 3, 1.0, tmp_path)
-    assert '--skin' not in commands[1] and '--params-file' not in commands[1]
+    assert '--no-skin' not in commands[1] and '--params-file' not in commands[1]
 
 
 def test_the_markdown_names_the_variant(tmp_path):
     solo = ('receiver', 1, {'strict': 2.0, 'pipelined': 3.0})
     bench_exploration.write_markdown(tmp_path / 'a.md', {}, {}, 180.0, [1], 2, solo,
-                                     variant=bench_exploration._variant('v.yaml', True))
+                                     variant=bench_exploration._variant('v.yaml', False))
     bench_exploration.write_markdown(tmp_path / 'b.md', {}, {}, 180.0, [1], 2, solo)
-    assert 'Variant: parameters v.yaml, the skinned hand.' in (tmp_path / 'a.md').read_text()
+    assert 'Variant: parameters v.yaml, the hand without skins.' in (tmp_path / 'a.md').read_text()
     assert 'Variant' not in (tmp_path / 'b.md').read_text()
 
 

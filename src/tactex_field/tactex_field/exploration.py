@@ -33,7 +33,10 @@ class ExplorationConfig:
 
     reconfiguration: bool = True       # dpf, dpf+refine
     refinement: bool = True            # dpf+refine
-    isolated_contacts: bool = True     # dpf+refine
+    # dpf+refine; off by default: with the skinned hand the charges draw the fingers back to touched places and
+    # cost the first minute (receiver, seeds 1-4, coverage@5mm at 60 s 0.721 / 0.672 / 0.566 / 0.628 with them,
+    # 0.772 / 0.753 / 0.643 / 0.680 without; at 180 s equal)
+    isolated_contacts: bool = False
     viewpoints: bool = True            # dpf+refine: large reconfigurations change the viewpoint
     # Coarse to fine: each viewpoint change scales the explored and deletion radii by this (not below the
     # repulsive spacing), so sources left between earlier sweeps survive and the sweeps close up (receiver,

@@ -18,7 +18,7 @@ from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_field.exploration import STRATEGIES, Exploration, ExplorationConfig, validate_goal
-from tactex_field.potential_field import FieldConfig, ObjectEstimate
+from tactex_field.potential_field import FieldConfig, ObjectEstimate, SourceGrid
 from tactex_field.reconfiguration import ReconfigurationConfig
 from tactex_field.refinement import REFINE_METHODS
 from tactex_interfaces.action import Explore
@@ -266,7 +266,7 @@ class FieldNode(Node):
     def _grid_size_error(self, size):
         # counted with the box grown by growth_limit on every face, the most grid_growth can add
         grown = self._exploration.growth_limit if self._exploration.grid_growth else 0.0
-        cells = np.prod(np.floor((size + 2 * (self._config.grid_margin + grown)) / self._config.grid_spacing) + 1)
+        cells = np.prod(SourceGrid.counts(size, self._config.grid_spacing, self._config.grid_margin + grown))
         return '' if cells <= 200_000 else (f'the estimate needs up to {int(cells)} grid sources (limit 200000); '
                                             'raise grid_spacing')
 

@@ -29,7 +29,7 @@ class FieldConfig:
     gain: float = 2e-5                  # k_v [m^3/s per unit charge]
     max_speed: float = 0.15
     attractive_charge: float = 1.0
-    repulsive_charge: float = 0.5
+    repulsive_charge: float = 0.25      # with the skinned hand (README, Exploration benchmark); plain hand 0.5
     softening: float = 0.005
     deletion_radius: float = 0.015
     explored_radius: float = 0.010      # receiver dpf+refine 60 s, seeds 1-6: coverage@5mm mean 0.40 at 0.015
@@ -67,14 +67,23 @@ class SourceGrid:
         self.spacing = float(spacing)
         self._rotation = Rotation.from_quat(estimate.orientation)
         self._center = np.asarray(estimate.center, dtype=float)
-        half = np.asarray(estimate.size) / 2.0 + margin
-        axes = [np.arange(-h, h + 1e-9, spacing) for h in half]
-        axes = [a - (a[-1] + a[0]) / 2.0 for a in axes]  # centre the grid in the box
+        axes = self.axes(estimate.size, spacing, margin)
         self._origin = np.array([a[0] for a in axes])    # local coordinate of lattice index 0 per axis
         self.lower = np.zeros(3, dtype=int)               # inclusive lattice index range per axis
         self.upper = np.array([len(a) - 1 for a in axes])
         self._initial = np.stack([self.lower, self.upper], axis=1)
         self.points = self._lattice(axes)
+
+    @staticmethod
+    def counts(size, spacing, margin):
+        """Lattice nodes per axis of a lattice of ``spacing`` filling a box of ``size`` grown by ``margin`` on
+        every face (computed without building it: the field node checks a goal's grid size with it)."""
+        return np.floor((np.asarray(size, dtype=float) + 2.0 * margin) / spacing + 1e-9).astype(int) + 1
+
+    @classmethod
+    def axes(cls, size, spacing, margin):
+        """Local coordinates per axis of that lattice, centred in the box."""
+        return [spacing * (np.arange(n) - (n - 1) / 2.0) for n in cls.counts(size, spacing, margin)]
 
     def _lattice(self, axes):
         """World positions of every combination of the local coordinates ``axes`` (one array per axis)."""

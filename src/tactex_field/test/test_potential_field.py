@@ -45,6 +45,9 @@ def test_grid_covers_the_estimated_box_plus_margin():
     np.testing.assert_allclose(sources.mean(axis=0), estimate.center, atol=1e-9)
     extent = sources.max(axis=0) - sources.min(axis=0)
     assert np.all(extent <= estimate.size + 0.02 + 1e-9) and np.all(extent >= estimate.size + 0.02 - 0.02)
+    # the count the field node checks a goal with, computed without the lattice, is the lattice's own
+    assert SourceGrid.counts(estimate.size, 0.02, 0.01).tolist() == [12, 7, 5]
+    assert len(sources) == 12 * 7 * 5
 
 
 def test_the_grid_grows_a_slab_on_each_face_a_contact_comes_close_to_up_to_its_limit():

@@ -182,7 +182,8 @@ def test_the_frontier_option_adds_its_sources_at_each_triangulation_and_is_off_b
 
 def test_isolated_contact_gets_the_charges_in_front_of_it_and_a_neighbour_does_not():
     estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
-    run = Exploration(estimate, 10**12, 0, 'dpf+refine', FieldConfig(), ExplorationConfig(refine_period=1e9))
+    config = ExplorationConfig(refine_period=1e9, isolated_contacts=True)
+    run = Exploration(estimate, 10**12, 0, 'dpf+refine', FieldConfig(), config)
     run.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
     far = np.full((1, 3), 1.0)
     up = [[0.0, 0.0, 1.0]]
@@ -192,7 +193,7 @@ def test_isolated_contact_gets_the_charges_in_front_of_it_and_a_neighbour_does_n
     # four charges: the corners below the touched (upward-facing) surface would lie inside the object
     run.step(1, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.01, 0.0, 0.0]], up)
     assert len(run.field.attractive) == 4  # the second contact has a neighbour: no new charges
-    plain = Exploration(estimate, 10**12, 0, 'dpf', FieldConfig(), ExplorationConfig(refine_period=1e9))
+    plain = Exploration(estimate, 10**12, 0, 'dpf', FieldConfig(), config)
     plain.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
     plain.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), [[0.0, 0.0, 0.0]], [[0.0, 0.0, 1.0]])
     assert len(plain.field.attractive) == 0  # dpf without the improvement
