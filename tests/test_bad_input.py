@@ -214,8 +214,7 @@ def test_malformed_parameter_file_stops_the_node_naming_the_file(tmp_path):
 
 @pytest.mark.timeout(120)
 def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ros):
-    from tactex_interfaces.msg import RawContact, RawContactArray, RcpStateArray, RcpTarget, RcpTargetArray, \
-        TactileContactArray
+    from tactex_interfaces.msg import RawContactArray, RcpStateArray, RcpTarget, RcpTargetArray, TactileContactArray
     from tactex_vmc.kinematics import HandKinematics
     _, executor = ros
     # a namespace of its own: the other tests' transient-local joint_commands must not reach this one
@@ -247,13 +246,19 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
                     JointState(name=['no_such_joint'], position=[0.0], velocity=[0.0])):
             joints.publish(bad)
         targets.publish(RcpTargetArray(targets=[RcpTarget(name='nowhere')]))  # before any state: dropped
-        bad_contact = RawContact(sensor='x', sensor_id=999, normal_force=1.0)
-        nan_contact = RawContact(sensor='x', sensor_id=0, normal_force=math.nan)
-        raw.publish(RawContactArray(contacts=[bad_contact, nan_contact]))
+        # an unknown sensor and a NaN force (dropped alone), then arrays that do not fit (the whole step dropped)
+        raw.publish(RawContactArray(sensor_id=[999, 0], sensor=['x', 'x'], sensor_position=[0.0] * 6,
+                                    sensor_orientation=[0.0, 0.0, 0.0, 1.0] * 2, position_on_sensor=[0.0] * 6,
+                                    position_on_object=[0.0] * 6, normal_on_object=[0.0, 0.0, 1.0] * 2,
+                                    normal_force=[1.0, math.nan]))
+        short = RawContactArray(sensor_id=[0], sensor=['x'], normal_force=[5.0])
+        short.header.stamp.nanosec = 40_000_000
+        raw.publish(short)
         spin(2.0)
         assert vmc.poll() is None and tactile.poll() is None
         assert states == [] and commands == []
-        assert len(contacts) == 1 and not any(c.in_contact for c in contacts[0].contacts)  # bad contacts dropped
+        # both steps answered, neither with a contact
+        assert len(contacts) == 2 and not any(c.in_contact for step in contacts for c in step.contacts)
         joints.publish(JointState(name=names, position=[0.0] * len(names), velocity=[0.0] * len(names)))
         spin(2.0)
         assert len(states) == 1  # a good state is answered

@@ -13,10 +13,11 @@ import pytest
 
 from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags
 from tactex_common.conversions import cloud_from_msg
+from tactex_field.field_node import SOURCES_DTYPE
 
 GRAPH_TOPICS = {'/clock', '/tactex/joint_states', '/tactex/raw_contacts', '/tactex/contacts', '/tactex/contact_cloud',
-                '/tactex/rcp_states', '/tactex/rcp_targets', '/tactex/joint_commands', '/tactex/field_markers',
-                '/tactex/exploration_status'}
+                '/tactex/rcp_states', '/tactex/rcp_targets', '/tactex/joint_commands', '/tactex/field_sources',
+                '/tactex/field_markers', '/tactex/exploration_status'}
 
 
 def final_cloud(messages):
@@ -66,6 +67,10 @@ def test_bag_reads_back_with_rosbags_and_mcap(short_run):
     # the last cloud in the bag is the set the summary scored
     cloud = final_cloud(via_rosbags)
     assert cloud.width == summary['contacts']
+    # the field's last sources: attractive (positive charge) and, as the hand touched the box, repulsive
+    sources = [m for t, _, _, m in via_rosbags if t == '/tactex/field_sources'][-1]
+    charges = np.frombuffer(bytes(sources.data), dtype=SOURCES_DTYPE)['charge']
+    assert summary['contacts'] > 0 and np.any(charges > 0) and np.any(charges < 0)
 
 
 def test_missing_object_file_is_one_line_and_exit_2(run_tactex):

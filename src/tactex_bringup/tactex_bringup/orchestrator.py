@@ -46,7 +46,7 @@ NODES = (  # (node name, module)
     ('recognition', 'tactex_recog.recog_node'),
 )
 GRAPH_TOPICS = ('joint_states', 'raw_contacts', 'contacts', 'contact_cloud', 'rcp_states', 'rcp_targets',
-                'joint_commands', 'field_markers', 'exploration_status')
+                'joint_commands', 'field_sources', 'field_markers', 'exploration_status')
 
 
 class GraphError(RuntimeError):

@@ -5,10 +5,14 @@ x, y, z, normal_x, normal_y, normal_z (float32), stamp (float64, sim time of the
 sensor_id (uint32, index of the sensor link in the hand description).
 """
 
+import array
+
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Vector3
 from sensor_msgs.msg import PointCloud2, PointField
+
+from tactex_interfaces.msg import RawContactArray
 
 CLOUD_DTYPE = np.dtype([
     ('x', '<f4'), ('y', '<f4'), ('z', '<f4'),
@@ -47,6 +51,52 @@ def xyz(msg):
     return np.array([msg.x, msg.y, msg.z], dtype=float)
 
 
+# RawContactArray's per-point arrays and the numbers each holds per point
+RAW_CONTACT_FIELDS = {'sensor_position': 3, 'sensor_orientation': 4, 'position_on_sensor': 3,
+                      'position_on_object': 3, 'normal_on_object': 3, 'normal_force': 1}
+
+
+def _float64_array(values):
+    """array.array('d') of ``values``: the form a float64[] field takes without a per-element check."""
+    packed = array.array('d')
+    packed.frombytes(np.ascontiguousarray(values, dtype='<f8').tobytes())
+    return packed
+
+
+def raw_contacts_to_msg(contacts, header):
+    """RawContactArray of contact dicts (keys sensor_id, sensor and those of RAW_CONTACT_FIELDS)."""
+    arrays = {name: _float64_array([c[name] for c in contacts]) for name in RAW_CONTACT_FIELDS}
+    return RawContactArray(header=header, sensor_id=array.array('H', [c['sensor_id'] for c in contacts]),
+                           sensor=[c['sensor'] for c in contacts], **arrays)
+
+
+def raw_contacts_from_msg(msg):
+    """(sensor ids (n,), {name: n×k array} of RAW_CONTACT_FIELDS) of a RawContactArray.
+
+    Raises ValueError naming the first array whose length does not fit the number of sensor ids.
+    """
+    count = len(msg.sensor_id)
+    if len(msg.sensor) != count:
+        raise ValueError(f'raw_contacts has {len(msg.sensor)} sensor names for {count} sensor ids')
+    arrays = {}
+    for name, width in RAW_CONTACT_FIELDS.items():
+        values = np.frombuffer(getattr(msg, name), dtype=float)
+        if len(values) != width * count:
+            raise ValueError(f'raw_contacts {name} holds {len(values)} numbers, not {width} for each of '
+                             f'{count} sensor ids')
+        arrays[name] = values.reshape(count, width)
+    return np.array(msg.sensor_id, dtype=int), arrays
+
+
+def structured_cloud(data, header):
+    """PointCloud2 of a numpy structured array (one point per element; fields float32, float64 or uint32)."""
+    fields = [PointField(name=name, offset=data.dtype.fields[name][1],
+                         datatype=_POINT_FIELD_TYPES[data.dtype.fields[name][0]], count=1) for name in data.dtype.names]
+    return PointCloud2(header=header, height=1, width=len(data), fields=fields, is_bigendian=False,
+                       point_step=data.dtype.itemsize, row_step=data.dtype.itemsize * len(data),
+                       data=data.tobytes(), is_dense=True)
+
+
 def cloud_to_msg(points, normals, stamps, sensor_ids, header):
     """Pack an oriented point set (N×3 points and normals, N stamps [s], N sensor ids) into a PointCloud2."""
     count = len(points)
@@ -56,12 +106,7 @@ def cloud_to_msg(points, normals, stamps, sensor_ids, header):
         data['normal_x'], data['normal_y'], data['normal_z'] = np.asarray(normals, dtype=float).T
         data['stamp'] = stamps
         data['sensor_id'] = sensor_ids
-    fields = [PointField(name=name, offset=CLOUD_DTYPE.fields[name][1],
-                         datatype=_POINT_FIELD_TYPES[CLOUD_DTYPE.fields[name][0]], count=1)
-              for name in CLOUD_DTYPE.names]
-    return PointCloud2(header=header, height=1, width=count, fields=fields, is_bigendian=False,
-                       point_step=CLOUD_DTYPE.itemsize, row_step=CLOUD_DTYPE.itemsize * count,
-                       data=data.tobytes(), is_dense=True)
+    return structured_cloud(data, header)
 
 
 def cloud_from_msg(msg):

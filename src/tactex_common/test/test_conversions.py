@@ -2,7 +2,11 @@ import numpy as np
 import pytest
 from std_msgs.msg import Header
 
-from tactex_common.conversions import cloud_from_msg, cloud_to_msg, ns_from_time, time_from_ns
+from rclpy.serialization import deserialize_message, serialize_message
+
+from tactex_common.conversions import (RAW_CONTACT_FIELDS, cloud_from_msg, cloud_to_msg, ns_from_time,
+                                       raw_contacts_from_msg, raw_contacts_to_msg, time_from_ns)
+from tactex_interfaces.msg import RawContactArray
 
 
 def test_point_cloud_round_trip():
@@ -37,3 +41,27 @@ def test_malformed_clouds_are_rejected():
 def test_time_conversion_is_exact():
     for ns in (0, 20_000_000, 59_999_999_999, 10**15 + 7):
         assert ns_from_time(time_from_ns(ns)) == ns
+
+
+def test_raw_contacts_round_trip_through_cdr_bit_for_bit():
+    rng = np.random.default_rng(0)
+    contacts = [dict({name: rng.normal(size=width) if width > 1 else float(rng.normal())
+                      for name, width in RAW_CONTACT_FIELDS.items()}, sensor_id=i * 7, sensor=f's{i}')
+                for i in range(5)]
+    msg = raw_contacts_to_msg(contacts, Header(frame_id='world'))
+    sensor_ids, arrays = raw_contacts_from_msg(deserialize_message(serialize_message(msg), RawContactArray))
+    assert sensor_ids.tolist() == [0, 7, 14, 21, 28]
+    for name in RAW_CONTACT_FIELDS:
+        np.testing.assert_array_equal(arrays[name], np.reshape([c[name] for c in contacts], (5, -1)))
+    empty_ids, empty = raw_contacts_from_msg(raw_contacts_to_msg([], Header()))
+    assert len(empty_ids) == 0 and all(a.shape == (0, RAW_CONTACT_FIELDS[n]) for n, a in empty.items())
+
+
+def test_raw_contacts_whose_arrays_do_not_fit_are_refused_naming_the_array():
+    msg = RawContactArray(sensor_id=[1, 2], sensor=['a', 'b'], sensor_position=[0.0] * 6,
+                          sensor_orientation=[0.0] * 8, position_on_sensor=[0.0] * 6, position_on_object=[0.0] * 6,
+                          normal_on_object=[0.0] * 5, normal_force=[1.0, 1.0])
+    with pytest.raises(ValueError, match='normal_on_object holds 5 numbers'):
+        raw_contacts_from_msg(msg)
+    with pytest.raises(ValueError, match='1 sensor names for 2 sensor ids'):
+        raw_contacts_from_msg(RawContactArray(sensor_id=[1, 2], sensor=['a']))

@@ -10,10 +10,11 @@ from dataclasses import fields
 import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.node import Node
+from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from tactex_common.conversions import ns_from_time, point, time_from_ns, vector3, xyz
+from tactex_common.conversions import ns_from_time, point, structured_cloud, time_from_ns, vector3, xyz
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
@@ -25,6 +26,8 @@ from tactex_interfaces.action import Explore
 from tactex_interfaces.msg import (ExplorationStatus, RcpStateArray, RcpTarget, RcpTargetArray,
                                    TactileContactArray)
 
+# field_sources: one point per source, its charge signed (attractive positive, repulsive negative)
+SOURCES_DTYPE = np.dtype([('x', '<f4'), ('y', '<f4'), ('z', '<f4'), ('charge', '<f4')])
 FIELD_DESCRIPTIONS = {
     'grid_spacing': 'Spacing of the initial attractive grid [m].',
     'grid_margin': 'Growth of the estimated box the grid fills [m].',
@@ -131,8 +134,8 @@ class FieldNode(Node):
                                        minimum=1, maximum=100000)
         self._status_every = declare(self, 'status_every', 5, 'Control steps between exploration_status messages '
                                      '(the final FINISHED status is always sent).', minimum=1, maximum=100000)
-        self._markers_every = declare(self, 'markers_every', 25, 'Control steps between field_markers.',
-                                      minimum=1, maximum=100000)
+        self._markers_every = declare(self, 'markers_every', 25, 'Control steps between field_sources and '
+                                      'field_markers.', minimum=1, maximum=100000)
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
 
         self._states = {}
@@ -142,6 +145,7 @@ class FieldNode(Node):
         self._outcomes = {}    # goal id -> (terminal state method name, Explore.Result) of a finished run
         self._targets_pub = self.create_publisher(RcpTargetArray, 'rcp_targets', LOCKSTEP)
         self._status_pub = self.create_publisher(ExplorationStatus, 'exploration_status', LOCKSTEP)
+        self._sources_pub = self.create_publisher(PointCloud2, 'field_sources', LOCKSTEP)
         self._markers_pub = self.create_publisher(MarkerArray, 'field_markers', LOCKSTEP)
         self.create_subscription(RcpStateArray, 'rcp_states', self._on_states, LOCKSTEP)
         self.create_subscription(TactileContactArray, 'contacts', self._on_contacts, LOCKSTEP)
@@ -304,27 +308,24 @@ class FieldNode(Node):
             large_reconfiguration_times=run.observer.large_times))
 
     def _publish_markers(self, header):
+        """The sources as field_sources (a PointCloud2: one marker point per source cost ~0.1 s per message at
+        5000 sources, ~3 ms of every control step) and the reconfiguration counts as a text marker."""
         run = self._run
         field = run.field
-        size = self._config.grid_spacing / 4.0
-        markers = []
-        for marker_id, (namespace, sources, rgb) in enumerate(
-                (('attractive', field.attractive, (0.1, 0.8, 0.2)), ('repulsive', field.repulsive, (0.9, 0.1, 0.1)))):
-            marker = Marker(header=header, ns=namespace, id=marker_id, type=Marker.SPHERE_LIST,
-                            action=Marker.ADD, points=[point(s) for s in sources],
-                            color=ColorRGBA(r=rgb[0], g=rgb[1], b=rgb[2], a=0.8))
-            marker.scale = vector3([size, size, size])
-            marker.pose.orientation.w = 1.0
-            markers.append(marker)
+        sources = np.zeros(len(field.attractive) + len(field.repulsive), dtype=SOURCES_DTYPE)
+        sources['x'], sources['y'], sources['z'] = np.vstack([field.attractive.reshape(-1, 3),
+                                                              field.repulsive.reshape(-1, 3)]).T
+        sources['charge'] = np.repeat([self._config.attractive_charge, -self._config.repulsive_charge],
+                                      [len(field.attractive), len(field.repulsive)])
+        self._sources_pub.publish(structured_cloud(sources, header))
         times = ', '.join(f'{t:.1f}' for t in run.observer.small_times[-5:])
-        text = Marker(header=header, ns='reconfigurations', id=2, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
+        text = Marker(header=header, ns='reconfigurations', id=0, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD,
                       text=f'{run.strategy}: small {len(run.observer.small_times)} (last at {times} s), '
                            f'large {len(run.observer.large_times)}', color=ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0))
         text.pose.position = point(run.estimate.center + np.array([0.0, 0.0, 0.6 * run.estimate.size[2] + 0.05]))
         text.pose.orientation.w = 1.0
         text.scale.z = 0.015
-        markers.append(text)
-        self._markers_pub.publish(MarkerArray(markers=markers))
+        self._markers_pub.publish(MarkerArray(markers=[text]))
 
 
 def main(args=None):

@@ -9,7 +9,6 @@ reported; the step is never skipped.
 import time
 
 import numpy as np
-from geometry_msgs.msg import Pose, Quaternion
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -17,23 +16,12 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
-from tactex_common.conversions import ns_from_time, point, time_from_ns, vector3
+from tactex_common.conversions import ns_from_time, raw_contacts_to_msg, time_from_ns
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
-from tactex_interfaces.msg import RawContact, RawContactArray
+from tactex_interfaces.msg import RawContactArray
 from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig
-
-
-def raw_contact_msg(contact):
-    """RawContact message from a HandSimulation.sensor_contacts() entry."""
-    x, y, z, w = map(float, contact['sensor_orientation'])
-    return RawContact(sensor=contact['sensor'], sensor_id=contact['sensor_id'],
-                      sensor_pose=Pose(position=point(contact['sensor_position']),
-                                       orientation=Quaternion(x=x, y=y, z=z, w=w)),
-                      position_on_sensor=point(contact['position_on_sensor']),
-                      position_on_object=point(contact['position_on_object']),
-                      normal_on_object=vector3(contact['normal_on_object']), normal_force=contact['normal_force'])
 
 
 class SimNode(Node):
@@ -118,8 +106,7 @@ class SimNode(Node):
         positions, velocities, efforts = self._sim.joint_state()
         self._joint_pub.publish(JointState(header=header, name=self._sim.joint_names, position=positions.tolist(),
                                            velocity=velocities.tolist(), effort=efforts.tolist()))
-        contacts = [raw_contact_msg(c) for c in self._sim.sensor_contacts()]
-        self._contact_pub.publish(RawContactArray(header=header, contacts=contacts))
+        self._contact_pub.publish(raw_contacts_to_msg(self._sim.sensor_contacts(), header))
 
     def _on_command(self, msg):
         stamp_ns = ns_from_time(msg.header.stamp)

@@ -7,7 +7,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
-from tactex_common.conversions import cloud_to_msg, ns_from_time, point, vector3
+from tactex_common.conversions import cloud_to_msg, ns_from_time, point, raw_contacts_from_msg, vector3
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
@@ -63,20 +63,19 @@ class TactileNode(Node):
         stamp_ns = ns_from_time(msg.header.stamp)
         if self._last_stamp is not None and stamp_ns <= ns_from_time(self._last_stamp):
             return  # a repeated or stale step (e.g. transient-local history after a restart)
-        # Per raw contact: position on the sensor, object normal, sensor position and orientation, force.
-        values = np.array([(c.position_on_sensor.x, c.position_on_sensor.y, c.position_on_sensor.z,
-                            c.normal_on_object.x, c.normal_on_object.y, c.normal_on_object.z,
-                            c.sensor_pose.position.x, c.sensor_pose.position.y, c.sensor_pose.position.z,
-                            c.sensor_pose.orientation.x, c.sensor_pose.orientation.y, c.sensor_pose.orientation.z,
-                            c.sensor_pose.orientation.w, c.normal_force) for c in msg.contacts],
-                          dtype=float).reshape(-1, 14)
-        sensor_ids = np.array([c.sensor_id for c in msg.contacts], dtype=int)
-        valid = np.all(np.isfinite(values), axis=1) & (sensor_ids < len(self._sensors))
+        try:
+            sensor_ids, arrays = raw_contacts_from_msg(msg)
+        except ValueError as error:  # the step is still answered, as one without contacts
+            self.get_logger().warn(f'dropping the contacts of a malformed raw_contacts: {error}',
+                                   throttle_duration_sec=2.0)
+            sensor_ids, arrays = raw_contacts_from_msg(RawContactArray())
+        valid = np.all(np.isfinite(np.hstack(list(arrays.values()))), axis=1) & (sensor_ids < len(self._sensors))
         for sensor_id in sensor_ids[~valid]:
             self.get_logger().warn(f'dropping a malformed raw contact of sensor {sensor_id}', throttle_duration_sec=2.0)
-        contacts = [{'sensor_id': int(sensor_ids[i]), 'position_on_sensor': v[0:3], 'normal_on_object': v[3:6],
-                     'sensor_position': v[6:9], 'sensor_orientation': v[9:13], 'normal_force': float(v[13])}
-                    for i, v in enumerate(values) if valid[i]]
+        contacts = [{'sensor_id': int(sensor_ids[i]), 'position_on_sensor': arrays['position_on_sensor'][i],
+                     'normal_on_object': arrays['normal_on_object'][i], 'sensor_position': arrays['sensor_position'][i],
+                     'sensor_orientation': arrays['sensor_orientation'][i],
+                     'normal_force': float(arrays['normal_force'][i, 0])} for i in np.flatnonzero(valid)]
         rng = np.random.default_rng([self._seed, stamp_ns])
         readings = read_sensors(self._sensors, contacts, self._force_threshold, self._position_noise, rng,
                                 self._normal_source)
