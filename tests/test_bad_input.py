@@ -113,11 +113,10 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
 
         send()
         # malformed lockstep inputs are dropped too (a NaN contact would poison the field)
-        from tactex_interfaces.msg import RcpState, RcpStateArray, TactileContact, TactileContactArray
-        bad_contact = TactileContact(sensor='palm_sensor', in_contact=True)
-        bad_contact.position.x = math.nan
-        node.create_publisher(TactileContactArray, 'contacts', LOCKSTEP).publish(
-            TactileContactArray(contacts=[bad_contact]))
+        from tactex_interfaces.msg import RcpState, RcpStateArray, TactileContactArray
+        bad_contact = TactileContactArray(sensor=['palm_sensor'], sensor_id=[0], in_contact=[True],
+                                          position=[math.nan, 0.0, 0.0], normal=[0.0, 0.0, 1.0], force=[1.0])
+        node.create_publisher(TactileContactArray, 'contacts', LOCKSTEP).publish(bad_contact)
         bad_state = RcpState(name='palm_sensor')
         bad_state.velocity.z = math.inf
         node.create_publisher(RcpStateArray, 'rcp_states', LOCKSTEP).publish(RcpStateArray(rcps=[bad_state]))
@@ -258,7 +257,7 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
         assert vmc.poll() is None and tactile.poll() is None
         assert states == [] and commands == []
         # both steps answered, neither with a contact
-        assert len(contacts) == 2 and not any(c.in_contact for step in contacts for c in step.contacts)
+        assert len(contacts) == 2 and not any(any(step.in_contact) for step in contacts)
         joints.publish(JointState(name=names, position=[0.0] * len(names), velocity=[0.0] * len(names)))
         spin(2.0)
         assert len(states) == 1  # a good state is answered

@@ -63,7 +63,7 @@ def test_bag_reads_back_with_rosbags_and_mcap(short_run):
     rosbags_contacts = [m for t, _, _, m in via_rosbags if t == '/tactex/contacts']
     mcap_contacts = [m for t, _, _, m in via_mcap if t == '/tactex/contacts']
     assert len(rosbags_contacts) == len(mcap_contacts) == summary['steps'] + 1
-    assert [c.sensor for c in rosbags_contacts[-1].contacts] == [c.sensor for c in mcap_contacts[-1].contacts]
+    assert list(rosbags_contacts[-1].sensor) == list(mcap_contacts[-1].sensor) != []
     # the last cloud in the bag is the set the summary scored
     cloud = final_cloud(via_rosbags)
     assert cloud.width == summary['contacts']

@@ -2,6 +2,7 @@
 
 from collections import Counter
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
@@ -23,11 +24,10 @@ def contacts_message(typestore, step):
     types = typestore.types
     header = types['std_msgs/msg/Header'](
         stamp=types['builtin_interfaces/msg/Time'](sec=0, nanosec=step * 1_000_000), frame_id='world')
-    contacts = [types['tactex_interfaces/msg/TactileContact'](
-        sensor=f'link_{i}', sensor_id=i, in_contact=bool(i), position=types['geometry_msgs/msg/Point'](
-            x=0.1 * step, y=0.0, z=float(i)), normal=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=1.0),
-        force=0.5 * step) for i in range(2)]
-    return types[CONTACTS](header=header, contacts=contacts)
+    return types[CONTACTS](header=header, sensor=['link_0', 'link_1'], sensor_id=np.array([0, 1], dtype=np.uint16),
+                           in_contact=np.array([False, True]),
+                           position=np.array([0.1 * step, 0.0, 0.0, 0.1 * step, 0.0, 1.0]),
+                           normal=np.array([0.0, 0.0, 1.0] * 2), force=np.full(2, 0.5 * step))
 
 
 @pytest.fixture
@@ -51,8 +51,8 @@ def test_both_readers_read_everything_back(bag, typestore):
         assert chat == [f'm{step}' for step in range(N)]
         last_topic, msgtype, stamp, last = messages[-1]
         assert (last_topic, msgtype, stamp) == ('/t/contacts', CONTACTS, 1_000_000_000 + (N - 1) * 1_000_000)
-        assert [c.sensor for c in last.contacts] == ['link_0', 'link_1']
-        assert last.contacts[1].position.z == 1.0 and last.contacts[1].force == 0.5 * (N - 1)
+        assert list(last.sensor) == ['link_0', 'link_1']
+        assert last.position[5] == 1.0 and last.force[1] == 0.5 * (N - 1)
         assert last.header.stamp.nanosec == (N - 1) * 1_000_000
 
 
@@ -63,9 +63,9 @@ def test_mcap_holds_full_custom_definitions_and_zstd_chunks(bag):
     schema = schemas[CONTACTS]
     assert schema.encoding == 'ros2msg'
     text = schema.data.decode()
-    assert 'TactileContact[] contacts' in text
+    assert 'float64[] position' in text
     # rosbag2's ros2msg form names the embedded dependencies without '/msg/'.
-    for dependency in ('tactex_interfaces/TactileContact', 'geometry_msgs/Point', 'std_msgs/Header'):
+    for dependency in ('std_msgs/Header', 'builtin_interfaces/Time'):
         assert f'MSG: {dependency}\n' in text
     assert {index.compression for index in summary.chunk_indexes} == {'zstd'}
 

@@ -9,6 +9,7 @@ import sys
 import time
 
 from mcap.reader import make_reader
+import numpy as np
 import pytest
 from rclpy.duration import Duration
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -16,7 +17,7 @@ from std_msgs.msg import String
 
 from tactex_bringup.bag_io import BagWriter, build_typestore, read_messages_mcap, read_messages_rosbags, topic_counts
 from tactex_bringup.bag_repair import BagRepairError, repair_bag
-from tactex_interfaces.msg import TactileContact, TactileContactArray
+from tactex_interfaces.msg import TactileContactArray
 
 NS = '/t'
 ROS_ENV = {'ROS_DOMAIN_ID': '81', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
@@ -26,13 +27,12 @@ PAYLOAD = 'x' * 4000  # about 4 kB per message: a 1 MiB chunk holds some 260 of 
 
 
 def contacts_cdr(i):
-    """CDR bytes of a TactileContactArray (a project type) whose only contact has sensor_id ``i``."""
+    """CDR bytes of a TactileContactArray (a project type) whose only reading has sensor_id ``i``."""
     t = TYPESTORE.types
-    contact = t['tactex_interfaces/msg/TactileContact'](
-        sensor='tip', sensor_id=i, in_contact=True, position=t['geometry_msgs/msg/Point'](x=0.0, y=0.0, z=0.0),
-        normal=t['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=1.0), force=0.5)
     header = t['std_msgs/msg/Header'](stamp=t['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='w')
-    msg = t['tactex_interfaces/msg/TactileContactArray'](header=header, contacts=[contact])
+    msg = t['tactex_interfaces/msg/TactileContactArray'](
+        header=header, sensor=['tip'], sensor_id=np.array([i], dtype=np.uint16), in_contact=np.array([True]),
+        position=np.zeros(3), normal=np.array([0.0, 0.0, 1.0]), force=np.array([0.5]))
     return bytes(TYPESTORE.serialize_cdr(msg, 'tactex_interfaces/msg/TactileContactArray'))
 
 
@@ -108,7 +108,7 @@ def test_every_complete_chunk_is_recovered(intact_bag, tmp_path, where):
     assert [t for _, _, t, _ in via_mcap] == expected
     if expected:  # the project type decodes from the schema kept in the repaired file
         contacts = [m for topic, _, _, m in via_mcap if topic == '/t/contacts']
-        assert [m.contacts[0].sensor_id for m in contacts] == [i for i in expected if i % 10 == 0]
+        assert [m.sensor_id[0] for m in contacts] == [i for i in expected if i % 10 == 0]
         assert sum(topic_counts(damaged.parent).values()) == len(expected)
 
 
@@ -170,7 +170,8 @@ def test_sigkilled_recorder_bag_is_recovered(node, tmp_path):
         for start in range(0, n, 100):  # in batches, so no queue (depth 1000) overflows
             for i in range(start, start + 100):
                 if i % 10 == 0:
-                    contacts.publish(TactileContactArray(contacts=[TactileContact(sensor='tip', sensor_id=i)]))
+                    contacts.publish(TactileContactArray(sensor=['tip'], sensor_id=[i], in_contact=[False],
+                                                         position=[0.0] * 3, normal=[0.0] * 3, force=[0.0]))
                 else:
                     chat.publish(String(data=f'm{i} {PAYLOAD}'))
             assert chat.wait_for_all_acked(Duration(seconds=10))
@@ -193,7 +194,7 @@ def test_sigkilled_recorder_bag_is_recovered(node, tmp_path):
 
     chat_ids = [int(msg.data.split()[0][1:]) for topic, _, _, msg in read_messages_rosbags(bag)
                 if topic == f'{NS}/chat']
-    contact_ids = [msg.contacts[0].sensor_id for topic, _, _, msg in read_messages_rosbags(bag)
+    contact_ids = [msg.sensor_id[0] for topic, _, _, msg in read_messages_rosbags(bag)
                    if topic == f'{NS}/contacts']
     # In order and without duplicates on each topic (topics interleave freely). Gaps inside a chunk are the
     # recorder's (its keep-last-1000 queue overflowing on a loaded machine), never the repair's, which drops

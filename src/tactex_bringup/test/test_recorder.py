@@ -15,7 +15,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags, topic_counts
-from tactex_interfaces.msg import TactileContact, TactileContactArray
+from tactex_interfaces.msg import TactileContactArray
 
 N = 50
 NS = '/t'
@@ -64,7 +64,8 @@ def test_recorder_finalises_bag_on_signal(node, tmp_path, sig):
                  'the recorder to subscribe')
         for i in range(N):
             chat.publish(String(data=f'm{i}'))
-            contacts.publish(TactileContactArray(contacts=[TactileContact(sensor='tip', sensor_id=i, force=0.1 * i)]))
+            contacts.publish(TactileContactArray(sensor=['tip'], sensor_id=[i], in_contact=[False], position=[0.0] * 3,
+                                                 normal=[0.0] * 3, force=[0.1 * i]))
         # Acknowledged means in the recorder's queues; it writes whatever is queued when signalled.
         assert chat.wait_for_all_acked(Duration(seconds=10))
         assert contacts.wait_for_all_acked(Duration(seconds=10))
@@ -84,7 +85,7 @@ def test_recorder_finalises_bag_on_signal(node, tmp_path, sig):
         assert {topic: count for topic, count in Counter(m[0] for m in messages).items()
                 if topic in expected} == expected
         assert [m[3].data for m in messages if m[0] == f'{NS}/chat'] == [f'm{i}' for i in range(N)]
-        assert [m[3].contacts[0].sensor_id for m in messages if m[0] == f'{NS}/contacts'] == list(range(N))
+        assert [m[3].sensor_id[0] for m in messages if m[0] == f'{NS}/contacts'] == list(range(N))
         assert all(m[2] > 0 for m in messages)
 
 

@@ -117,7 +117,9 @@ def short_bag(tmp_path_factory):
                 header=header, name=['j'], position=np.array([float(k)]), velocity=np.zeros(0), effort=np.zeros(0)),
                 'sensor_msgs/msg/JointState')))
             writer.write('/tactex/contacts', ns, bytes(store.serialize_cdr(t['tactex_interfaces/msg/TactileContactArray'](
-                header=header, contacts=[]), 'tactex_interfaces/msg/TactileContactArray')))
+                header=header, sensor=[], sensor_id=np.zeros(0, dtype=np.uint16), in_contact=np.zeros(0, dtype=bool),
+                position=np.zeros(0), normal=np.zeros(0), force=np.zeros(0)),
+                'tactex_interfaces/msg/TactileContactArray')))
     return path
 
 

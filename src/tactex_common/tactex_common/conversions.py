@@ -12,7 +12,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Vector3
 from sensor_msgs.msg import PointCloud2, PointField
 
-from tactex_interfaces.msg import RawContactArray
+from tactex_interfaces.msg import RawContactArray, TactileContactArray
 
 CLOUD_DTYPE = np.dtype([
     ('x', '<f4'), ('y', '<f4'), ('z', '<f4'),
@@ -51,9 +51,10 @@ def xyz(msg):
     return np.array([msg.x, msg.y, msg.z], dtype=float)
 
 
-# RawContactArray's per-point arrays and the numbers each holds per point
+# The float64 arrays of RawContactArray and TactileContactArray and the numbers each holds per entry
 RAW_CONTACT_FIELDS = {'sensor_position': 3, 'sensor_orientation': 4, 'position_on_sensor': 3,
                       'position_on_object': 3, 'normal_on_object': 3, 'normal_force': 1}
+TACTILE_CONTACT_FIELDS = {'position': 3, 'normal': 3, 'force': 1}
 
 
 def _float64_array(values):
@@ -70,22 +71,50 @@ def raw_contacts_to_msg(contacts, header):
                            sensor=[c['sensor'] for c in contacts], **arrays)
 
 
+def _entry_arrays(msg, topic, widths, per_entry=('sensor',)):
+    """{name: n×k array} of the float64 arrays ``widths`` (name: k) of a message of n = len(sensor_id) entries.
+
+    Raises ValueError naming the first array (of those and of ``per_entry``) whose length does not fit.
+    """
+    count = len(msg.sensor_id)
+    for name in per_entry:
+        if len(getattr(msg, name)) != count:
+            raise ValueError(f'{topic} {name} holds {len(getattr(msg, name))} entries for {count} sensor ids')
+    arrays = {}
+    for name, width in widths.items():
+        values = np.frombuffer(getattr(msg, name), dtype=float)
+        if len(values) != width * count:
+            raise ValueError(f'{topic} {name} holds {len(values)} numbers, not {width} for each of '
+                             f'{count} sensor ids')
+        arrays[name] = values.reshape(count, width)
+    return arrays
+
+
 def raw_contacts_from_msg(msg):
     """(sensor ids (n,), {name: n×k array} of RAW_CONTACT_FIELDS) of a RawContactArray.
 
     Raises ValueError naming the first array whose length does not fit the number of sensor ids.
     """
-    count = len(msg.sensor_id)
-    if len(msg.sensor) != count:
-        raise ValueError(f'raw_contacts has {len(msg.sensor)} sensor names for {count} sensor ids')
-    arrays = {}
-    for name, width in RAW_CONTACT_FIELDS.items():
-        values = np.frombuffer(getattr(msg, name), dtype=float)
-        if len(values) != width * count:
-            raise ValueError(f'raw_contacts {name} holds {len(values)} numbers, not {width} for each of '
-                             f'{count} sensor ids')
-        arrays[name] = values.reshape(count, width)
-    return np.array(msg.sensor_id, dtype=int), arrays
+    return np.array(msg.sensor_id, dtype=int), _entry_arrays(msg, 'raw_contacts', RAW_CONTACT_FIELDS)
+
+
+def tactile_contacts_to_msg(names, readings, header):
+    """TactileContactArray of sensor readings (sensor_id, in_contact, position, normal, force); ``names`` maps
+    a sensor id to its name."""
+    return TactileContactArray(
+        header=header, sensor=[names[r.sensor_id] for r in readings],
+        sensor_id=array.array('H', [r.sensor_id for r in readings]), in_contact=[bool(r.in_contact) for r in readings],
+        position=_float64_array([r.position for r in readings]), normal=_float64_array([r.normal for r in readings]),
+        force=_float64_array([r.force for r in readings]))
+
+
+def tactile_contacts_from_msg(msg):
+    """(sensor names, in_contact (n,) bool, {name: n×k array} of TACTILE_CONTACT_FIELDS) of a TactileContactArray.
+
+    Raises ValueError naming the first array whose length does not fit the number of sensor ids.
+    """
+    arrays = _entry_arrays(msg, 'contacts', TACTILE_CONTACT_FIELDS, per_entry=('sensor', 'in_contact'))
+    return list(msg.sensor), np.array(msg.in_contact, dtype=bool), arrays
 
 
 def structured_cloud(data, header):

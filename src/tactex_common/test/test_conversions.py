@@ -1,12 +1,14 @@
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
+from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Header
 
-from rclpy.serialization import deserialize_message, serialize_message
-
 from tactex_common.conversions import (RAW_CONTACT_FIELDS, cloud_from_msg, cloud_to_msg, ns_from_time,
-                                       raw_contacts_from_msg, raw_contacts_to_msg, time_from_ns)
-from tactex_interfaces.msg import RawContactArray
+                                       raw_contacts_from_msg, raw_contacts_to_msg, tactile_contacts_from_msg,
+                                       tactile_contacts_to_msg, time_from_ns)
+from tactex_interfaces.msg import RawContactArray, TactileContactArray
 
 
 def test_point_cloud_round_trip():
@@ -63,5 +65,21 @@ def test_raw_contacts_whose_arrays_do_not_fit_are_refused_naming_the_array():
                           normal_on_object=[0.0] * 5, normal_force=[1.0, 1.0])
     with pytest.raises(ValueError, match='normal_on_object holds 5 numbers'):
         raw_contacts_from_msg(msg)
-    with pytest.raises(ValueError, match='1 sensor names for 2 sensor ids'):
+    with pytest.raises(ValueError, match='raw_contacts sensor holds 1 entries for 2 sensor ids'):
         raw_contacts_from_msg(RawContactArray(sensor_id=[1, 2], sensor=['a']))
+
+
+def test_tactile_contacts_round_trip_through_cdr_and_refuse_arrays_that_do_not_fit():
+    rng = np.random.default_rng(1)
+    readings = [SimpleNamespace(sensor_id=i, in_contact=bool(i % 2), position=rng.normal(size=3),
+                                normal=rng.normal(size=3), force=float(i)) for i in range(4)]
+    msg = tactile_contacts_to_msg(['a', 'b', 'c', 'd'], readings, Header())
+    names, in_contact, arrays = tactile_contacts_from_msg(
+        deserialize_message(serialize_message(msg), TactileContactArray))
+    assert names == ['a', 'b', 'c', 'd'] and in_contact.tolist() == [False, True, False, True]
+    np.testing.assert_array_equal(arrays['position'], [r.position for r in readings])
+    np.testing.assert_array_equal(arrays['normal'], [r.normal for r in readings])
+    assert arrays['force'][:, 0].tolist() == [0.0, 1.0, 2.0, 3.0]
+    msg.in_contact = [True]
+    with pytest.raises(ValueError, match='in_contact holds 1 entries for 4 sensor ids'):
+        tactile_contacts_from_msg(msg)

@@ -14,7 +14,8 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from tactex_common.conversions import ns_from_time, point, structured_cloud, time_from_ns, vector3, xyz
+from tactex_common.conversions import (ns_from_time, point, structured_cloud, tactile_contacts_from_msg, time_from_ns,
+                                       vector3, xyz)
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
@@ -165,14 +166,18 @@ class FieldNode(Node):
         self._advance()
 
     def _on_contacts(self, msg):
-        readings = [(c.sensor, (c.position.x, c.position.y, c.position.z, c.normal.x, c.normal.y, c.normal.z))
-                    for c in msg.contacts if c.in_contact]
-        values = np.array([v for _, v in readings], dtype=float).reshape(-1, 6)
+        try:
+            names, in_contact, arrays = tactile_contacts_from_msg(msg)
+        except ValueError as error:
+            self.get_logger().warn(f'dropping contacts: {error}', throttle_duration_sec=2.0)
+            return
+        values = np.hstack([arrays['position'], arrays['normal']])[in_contact]
         if not np.all(np.isfinite(values)) or np.any(np.abs(np.linalg.norm(values[:, 3:], axis=1) - 1.0) > 1e-3):
             self.get_logger().warn('dropping contacts with non-finite positions or non-unit normals',
                                    throttle_duration_sec=2.0)
             return
-        touching = dict(readings)  # one reading per sensor: a repeated sensor's last
+        # one reading per sensor: a repeated sensor's last
+        touching = dict(zip([n for n, touched in zip(names, in_contact) if touched], values))
         self._contacts[ns_from_time(msg.header.stamp)] = (list(touching),
                                                           np.array(list(touching.values())).reshape(-1, 6))
         self._advance()

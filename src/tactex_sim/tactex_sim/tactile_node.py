@@ -7,11 +7,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
-from tactex_common.conversions import cloud_to_msg, ns_from_time, point, raw_contacts_from_msg, vector3
+from tactex_common.conversions import cloud_to_msg, ns_from_time, raw_contacts_from_msg, tactile_contacts_to_msg
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
-from tactex_interfaces.msg import ExplorationStatus, RawContactArray, TactileContact, TactileContactArray
+from tactex_interfaces.msg import ExplorationStatus, RawContactArray, TactileContactArray
 from tactex_sim.sensor_model import POINT_FILTERS, OrientedPointSet, read_sensors, sensors_from_urdf
 
 
@@ -45,6 +45,7 @@ class TactileNode(Node):
         if not urdf_path:
             raise ValueError("parameter 'urdf_path' is empty")
         self._sensors = sensors_from_urdf(Path(urdf_path).read_text())
+        self._sensor_names = [sensor.name for sensor in self._sensors]
         if point_filter not in POINT_FILTERS:
             raise ValueError(f"parameter 'point_filter' must be one of {', '.join(POINT_FILTERS)}, "
                              f"got '{point_filter}'")
@@ -84,11 +85,8 @@ class TactileNode(Node):
             if r.in_contact:
                 self._points.add(r.position, r.normal, stamp_s, r.sensor_id)
         self._last_stamp = msg.header.stamp
-        self._contacts_pub.publish(TactileContactArray(
-            header=Header(stamp=msg.header.stamp, frame_id=self._frame_id),
-            contacts=[TactileContact(sensor=self._sensors[r.sensor_id].name, sensor_id=r.sensor_id,
-                                     in_contact=r.in_contact, position=point(r.position), normal=vector3(r.normal),
-                                     force=r.force) for r in readings]))
+        self._contacts_pub.publish(tactile_contacts_to_msg(
+            self._sensor_names, readings, Header(stamp=msg.header.stamp, frame_id=self._frame_id)))
         if self._last_cloud_ns is None or stamp_ns - self._last_cloud_ns >= self._cloud_period_ns:
             self._publish_cloud()
 
