@@ -193,14 +193,14 @@ def configured_max_speed(params_file=None):
 
 def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_file=None, skin=True):
     """{'strict': RTF, 'pipelined': RTF} of one dpf+refine exploration alone on the machine, with the
-    parameters' strict lockstep and with the pipelined one (sim parameter pipelined: true)."""
+    parameters and the sim parameter pipelined false (strictly in turn), then true, whatever the file says."""
     import yaml
-    params = _params(params_file)
-    params['/**/sim']['ros__parameters']['pipelined'] = True
-    pipelined_file = runs_dir / 'pipelined-lockstep.yaml'
-    pipelined_file.write_text(yaml.safe_dump(params))
     factors = {}
-    for label, run_params in (('strict', params_file), ('pipelined', pipelined_file)):
+    for label in ('strict', 'pipelined'):
+        params = _params(params_file)
+        params['/**/sim']['ros__parameters']['pipelined'] = label == 'pipelined'
+        run_params = runs_dir / f'{label}-lockstep.yaml'
+        run_params.write_text(yaml.safe_dump(params))
         summary = run_one(object_name, 'dpf+refine', seed, sim_time, runs_dir, run_params, tag=f'-solo-{label}',
                           skin=skin)
         factors[label] = summary.get('real_time_factor')

@@ -2,8 +2,11 @@
 
 import subprocess
 
+import yaml
+
 from tactex_bringup import bench_exploration
 from tactex_bringup.cli import main
+from tactex_bringup.orchestrator import default_params_file
 
 
 def test_a_variant_benchmark_passes_its_parameters_and_hand_to_every_run(tmp_path, monkeypatch):
@@ -39,3 +42,20 @@ def test_a_missing_or_foreign_parameter_file_is_refused_before_any_run(tmp_path,
     for path in (missing, foreign, broken):
         assert main(['bench', 'exploration', '--params-file', str(path)]) == 2
         assert str(path) in capsys.readouterr().err
+
+
+def test_the_solo_runs_set_the_lockstep_themselves_whatever_the_parameter_file_says(tmp_path, monkeypatch):
+    seen = {}
+
+    def fake_run_one(object_name, strategy, seed, sim_time, runs_dir, params_file, tag, skin):
+        seen[tag] = yaml.safe_load(params_file.read_text())['/**/sim']['ros__parameters']['pipelined']
+        return {'real_time_factor': 4.0 if seen[tag] else 3.0}
+
+    monkeypatch.setattr(bench_exploration, 'run_one', fake_run_one)
+    variant = tmp_path / 'pipelined.yaml'
+    params = yaml.safe_load(default_params_file().read_text())
+    params['/**/sim']['ros__parameters']['pipelined'] = True
+    variant.write_text(yaml.safe_dump(params))
+    factors = bench_exploration.solo_real_time_factors(tmp_path, 'receiver', 1, params_file=variant)
+    assert seen == {'-solo-strict': False, '-solo-pipelined': True}
+    assert factors == {'strict': 3.0, 'pipelined': 4.0}
