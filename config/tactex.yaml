@@ -19,8 +19,8 @@
     object_collision: auto    # 'auto': the exact convex hull for a convex mesh, else the concave triangle mesh
     collision_faces: 600      # a concave collision mesh is decimated to this many triangles (0: never)
     command_timeout: 2.0      # wall seconds before a missing command is reported
-    pipelined: false          # true: step under command k while the graph computes k+1 (RTF x1.8, but a
-                              # 40 ms actuation delay that costs the field coverage; README, Lockstep)
+    pipelined: true           # step under command k while the graph computes k+1 (a 40 ms actuation delay;
+                              # with the skinned hand no coverage lost, RTF x1.5; README, Lockstep); false: in turn
     world_frame: world
 
 /**/tactile:

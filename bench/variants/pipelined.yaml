@@ -1,5 +1,6 @@
-# Variant of config/tactex.yaml for `tactex bench exploration --params-file` (README, Status): the one
-# difference is the sim's pipelined lockstep (a one-control-step actuation delay; physics and graph overlap).
+# The parameters of bench/results/variants/pipelined (the receiver benchmark of the pipelined lockstep, a
+# one-control-step actuation delay with physics and graph overlapping), measured as a variant; since then the
+# default (config/tactex.yaml) is pipelined too, with the same values.
 # Default parameters of the tactex graph, keyed by node name (any namespace). The orchestrator passes this
 # file to every node, then a run file with the run's own values (URDF, object, seed, start pose).
 /**/orchestrator:
@@ -21,7 +22,8 @@
     object_collision: auto    # 'auto': the exact convex hull for a convex mesh, else the concave triangle mesh
     collision_faces: 600      # a concave collision mesh is decimated to this many triangles (0: never)
     command_timeout: 2.0      # wall seconds before a missing command is reported
-    pipelined: true
+    pipelined: true           # step under command k while the graph computes k+1 (a 40 ms actuation delay;
+                              # with the skinned hand no coverage lost, RTF x1.5; README, Lockstep); false: in turn
     world_frame: world
 
 /**/tactile:

@@ -5,8 +5,8 @@ computed afterwards from each bag's final oriented point set (per-point stamps g
 coverage@5mm against sim time, density homogeneity (coefficient of variation of nearest-neighbour
 distances), reconfiguration counts, real-time factor, and the efficiency T_min / T_95 with
 T_min = surface area / (5 fingertips × v_max × 2 × 5 mm) the ideal sweep time and T_95 the sim time to 95 %
-coverage@5mm. Then one dpf+refine run alone on the machine, strictly in turn with the graph (the default) and
-pipelined, gives the real-time factor the graph reaches unshared.
+coverage@5mm. Then one dpf+refine run alone on the machine, strictly in turn with the graph and pipelined (the
+default), gives the real-time factor the graph reaches unshared.
 Results: ``exploration.json``, ``exploration.md`` and PNG plots in the output directory.
 """
 
@@ -143,8 +143,8 @@ def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant='')
     lines += ['', '## Ratios', ''] + [f'- {k}: {v:.3f}' for k, v in ratios.items()]
     obj, seed, factors = solo
     lines += ['', f'## Real-time factor of one run alone ({obj}, dpf+refine, seed {seed}, 60 s)', '',
-              f"- strict lockstep (the default): {factors['strict']}",
-              f"- pipelined lockstep (sim parameter pipelined: true): {factors['pipelined']}"]
+              f"- strictly in turn (sim parameter pipelined: false): {factors['strict']}",
+              f"- pipelined lockstep (pipelined: true, the default): {factors['pipelined']}"]
     Path(path).write_text('\n'.join(lines) + '\n')
 
 

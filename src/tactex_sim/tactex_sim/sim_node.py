@@ -58,7 +58,7 @@ class SimNode(Node):
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)
         self._realtime = declare(self, 'realtime', False, 'Pace the simulation to the wall clock.')
-        pipelined = declare(self, 'pipelined', False,
+        pipelined = declare(self, 'pipelined', True,
                             'Step the world under command k while the graph computes command k+1 (a one-control-'
                             'period actuation delay; the physics overlaps the graph) instead of strictly in turn.')
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')

@@ -176,13 +176,12 @@ class Lockstep:
     """The order of stepping and publishing: the world moves only when the command for its last published
     state has arrived, so the same commands always give the same run.
 
-    Strict (``pipelined=False``, the default): command k is applied to state k, the world steps, state k+1 is
-    published; the graph's computation and the physics step take turns. Pipelined: the world runs one control
-    step ahead: when command k arrives, state k+1 (stepped under command k-1 while the graph computed command
+    Strict (``pipelined=False``): command k is applied to state k, the world steps, state k+1 is published; the
+    graph's computation and the physics step take turns. Pipelined (the sim node's default): the world runs one
+    control step ahead: when command k arrives, state k+1 (stepped under command k-1 while the graph computed command
     k) is published at once and the world then steps under command k while the graph computes command k+1 from
-    state k+1. The physics step and the graph's computation overlap (real-time factor x1.8 on 2 cores), at
-    the price of a one-control-period actuation delay, which costs the potential-field strategies coverage
-    (README, Lockstep).
+    state k+1. The physics step and the graph's computation overlap (real-time factor x1.5 on 2 cores), at
+    the price of a one-control-period actuation delay (README, Lockstep).
     """
 
     def __init__(self, simulation, pipelined):
