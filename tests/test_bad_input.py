@@ -289,6 +289,18 @@ def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
         deadline = time.monotonic() + 60
         while not all(c.service_is_ready() for c in clients) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
+        # A ready service may not have matched its response path yet (the first answer can be lost): one empty
+        # request per service, repeated until it is answered, before the fuzzing.
+        for client, kind in zip(clients, (FitSuperquadric, ReconstructSurface, Recognize)):
+            while True:
+                future = client.call_async(kind.Request())
+                end = time.monotonic() + 5.0
+                while not future.done() and time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.05)
+                if future.done():
+                    break
+                client.remove_pending_request(future)
+                assert time.monotonic() < deadline + 60, f'{kind.__name__} never answered'
         answers = []
 
         @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
