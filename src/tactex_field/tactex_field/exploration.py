@@ -4,8 +4,9 @@ Strategies:
 - ``dpf``: the dynamic potential field of the paper's section 3 with its reconfiguration observer.
 - ``dpf+refine``: ``dpf`` plus the paper's improvements: attractive sources at the centres of the largest
   faces of a periodic triangulation, and cubically arranged attractive charges around every isolated contact
-  (the corners in front of the touched surface); and, beyond the paper, large reconfigurations that move the
-  hand on to the next viewpoint around the object, also when the exploration stalls (``reconfiguration``),
+  (the corners in front of the touched surface; off by default, ``isolated_contacts``); and, beyond the paper,
+  large reconfigurations that move the hand on to the next viewpoint around the object, also when the
+  exploration stalls (``reconfiguration``),
   a grid that grows where contacts show the object reaches beyond its estimated box (``grid_growth``), and
   optionally sources just beyond the open edges of the triangulated surface (``frontier_sources``).
 - ``random``: the baseline: all RCPs head for one random target in the exploration space at a time (same
