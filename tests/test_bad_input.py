@@ -17,17 +17,18 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from tactex_common.domains import DomainLease
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.action import Explore
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
 
-DOMAIN = 97
+LEASE = DomainLease()  # this module's own ROS domain while the test process runs
 REPO = Path(__file__).resolve().parents[1]
 
 
 def node_env():
-    return dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    return dict(os.environ, ROS_DOMAIN_ID=str(LEASE.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                 AMENT_PREFIX_PATH=sys.prefix)
 
 
@@ -52,7 +53,7 @@ def output_of(process):
 def ros():
     os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
+    rclpy.init(context=context, domain_id=LEASE.domain_id)
     node = Node('fuzzer', namespace='/fz', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)

@@ -18,10 +18,11 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from tactex_common.domains import DomainLease
 from tactex_grasp.grasp_msgs import affordance_dict
 from tactex_interfaces.srv import GetGraspAffordances
 
-DOMAIN = 96
+LEASE = DomainLease()  # this module's own ROS domain while the test process runs
 
 
 @pytest.mark.slow
@@ -37,13 +38,13 @@ def test_replayed_bag_gives_the_ranking_of_its_final_point_set(tmp_path, run_tac
     expected = json.loads((tmp_path / 'offline.json').read_text())
     assert expected, 'the run must give affordances for the ranking to be compared'
 
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    env = dict(os.environ, ROS_DOMAIN_ID=str(LEASE.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                AMENT_PREFIX_PATH=sys.prefix)
     log = tempfile.TemporaryFile()
     grasp = subprocess.Popen([sys.executable, '-m', 'tactex_grasp.grasp_node', '--ros-args', '-r', '__ns:=/tactex'],
                              env=env, stdout=log, stderr=subprocess.STDOUT)
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
+    rclpy.init(context=context, domain_id=LEASE.domain_id)
     node = Node('replay_check', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)

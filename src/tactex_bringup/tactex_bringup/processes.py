@@ -7,13 +7,11 @@ process of the graph outlives the CLI even when the CLI is killed.
 
 import contextlib
 import ctypes
-import fcntl
 import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 
@@ -45,32 +43,6 @@ def sigint_held():
             previous(signal.SIGINT, None)      # Python's handler: KeyboardInterrupt, here, outside rclpy
         elif received and previous == signal.SIG_DFL:
             signal.raise_signal(signal.SIGINT)
-
-
-class DomainLease:
-    """An exclusive ROS_DOMAIN_ID for one run, held by an flock until released (concurrent runs never share)."""
-
-    def __init__(self, first=11, last=101, lock_dir=None):
-        self._dir = Path(lock_dir or Path(tempfile.gettempdir()) / 'tactex-domains')
-        self._dir.mkdir(parents=True, exist_ok=True)
-        self._file = None
-        self.domain_id = None
-        for domain_id in range(first, last + 1):
-            handle = open(self._dir / f'{domain_id}.lock', 'w')
-            try:
-                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                handle.close()
-                continue
-            self._file, self.domain_id = handle, domain_id
-            return
-        raise RuntimeError(f'no free ROS_DOMAIN_ID in {first}..{last}')
-
-    def release(self):
-        """Give the domain back."""
-        if self._file is not None:
-            self._file.close()
-            self._file = None
 
 
 def ros_environment(domain_id, discovery_range='LOCALHOST'):

@@ -17,10 +17,12 @@ from std_msgs.msg import String
 
 from tactex_bringup.bag_io import BagWriter, build_typestore, read_messages_mcap, read_messages_rosbags, topic_counts
 from tactex_bringup.bag_repair import BagRepairError, repair_bag
+from tactex_common.domains import DomainLease
 from tactex_interfaces.msg import TactileContactArray
 
 NS = '/t'
-ROS_ENV = {'ROS_DOMAIN_ID': '81', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+LEASE = DomainLease()  # this module's own ROS domain while the test process runs
+ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
            'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
 TYPESTORE = build_typestore()
 PAYLOAD = 'x' * 4000  # about 4 kB per message: a 1 MiB chunk holds some 260 of them

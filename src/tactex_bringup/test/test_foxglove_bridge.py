@@ -19,6 +19,7 @@ import pytest
 
 from tactex_bringup.bag_io import build_typestore
 from tactex_bringup.foxglove_bridge import FoxgloveMirror
+from tactex_common.domains import DomainLease
 
 SUBPROTOCOLS = ('foxglove.sdk.v1', 'foxglove.websocket.v1')
 WS_GUID = '258EAFA5-E914-47DA-95CA-C5AB0DC85B11'
@@ -218,7 +219,8 @@ def test_mirror_port_in_use_names_the_port():
 # --- the recorder process with foxglove_port ---------------------------------------------------------------
 
 NS = '/fox'
-ROS_ENV = {'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '93'), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+LEASE = DomainLease()  # this module's own ROS domain while the test process runs
+ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
            'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
 
 

@@ -15,11 +15,13 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags, topic_counts
+from tactex_common.domains import DomainLease
 from tactex_interfaces.msg import TactileContactArray
 
 N = 50
 NS = '/t'
-ROS_ENV = {'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '77'), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+LEASE = DomainLease()  # this module's own ROS domain while the test process runs
+ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
            'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
 
 

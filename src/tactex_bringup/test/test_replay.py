@@ -18,11 +18,13 @@ from sensor_msgs.msg import JointState
 from tactex_bringup.bag_io import BagWriter, build_typestore
 from tactex_bringup.cli_tools import register
 from tactex_bringup.replay import CLOCK, Event, ReplayError, bag_namespace, plan, run_paced, topic_map
+from tactex_common.domains import DomainLease
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import TactileContactArray
 
 TOPICS = ['/clock', '/rosout', '/parameter_events', '/tactex/contacts', '/tactex/joint_states', '/other/x']
-ROS_ENV = {'ROS_DOMAIN_ID': '83', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+LEASE = DomainLease()  # this module's own ROS domain while the test process runs
+ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
            'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
 
 

@@ -1,8 +1,8 @@
 """Test support shared by the packages' tests: one tactex node as its own process, served to a client node.
 
-The node runs in its own ROS domain (this host only) with its output in a file, not a pipe (a node logging
-into a full pipe would block); the client node lives in a context of its own, so it does not disturb a
-test process that uses rclpy otherwise.
+The node runs in a ROS domain leased for the test (this host only, ``DomainLease``) with its output in a
+file, not a pipe (a node logging into a full pipe would block); the client node lives in a context of its
+own, so it does not disturb a test process that uses rclpy otherwise.
 """
 
 import contextlib
@@ -16,9 +16,11 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from tactex_common.domains import DomainLease
+
 
 @contextlib.contextmanager
-def served_node(module, domain_id, services, namespace='/t', ros_args=(), client_name='test_client',
+def served_node(module, services, namespace='/t', ros_args=(), client_name='test_client',
                 ready_timeout=60.0, exit_timeout=30.0):
     """Run ``python -m module`` under ``namespace`` and yield ``(process, executor, clients)`` once every
     service of ``services`` ({name: srv type}, relative to the namespace) answers; ``clients`` is keyed by name
@@ -28,13 +30,14 @@ def served_node(module, domain_id, services, namespace='/t', ros_args=(), client
     does not appear within ``ready_timeout`` s. On exit the node is terminated and, if a request still being
     computed keeps it busy for ``exit_timeout`` s, killed, so no node outlives its test.
     """
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+    lease = DomainLease()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
     log = tempfile.TemporaryFile()
     process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', '-r', f'__ns:={namespace}', *ros_args],
                                env=env, stdout=log, stderr=subprocess.STDOUT)
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain_id)
+    rclpy.init(context=context, domain_id=lease.domain_id)
     node = Node(client_name, context=context)
     clients = {name: node.create_client(kind, f'{namespace}/{name}') for name, kind in services.items()}
     executor = SingleThreadedExecutor(context=context)
@@ -61,6 +64,7 @@ def served_node(module, domain_id, services, namespace='/t', ros_args=(), client
             process.kill()
             process.wait()
         log.close()
+        lease.release()
 
 
 def call(executor, client, request, timeout):

@@ -14,8 +14,6 @@ from tactex_common.conversions import cloud_to_msg  # noqa: E402
 from tactex_common.testing import call, served_node  # noqa: E402
 from tactex_interfaces.srv import GetGraspAffordances  # noqa: E402
 
-DOMAIN_ID = 79
-
 
 def _box_cloud(count=2000, seed=0):
     import trimesh
@@ -28,7 +26,7 @@ def _box_cloud(count=2000, seed=0):
 @pytest.fixture(scope='module')
 def node_client():
     services = {'get_grasp_affordances': GetGraspAffordances}
-    with served_node('tactex_grasp.grasp_node', DOMAIN_ID, services, client_name='grasp_test_client') as (
+    with served_node('tactex_grasp.grasp_node', services, client_name='grasp_test_client') as (
             process, executor, clients):
         yield process, executor, clients['get_grasp_affordances']
 

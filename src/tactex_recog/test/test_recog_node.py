@@ -16,7 +16,6 @@ from tactex_common.testing import call, served_node  # noqa: E402
 from tactex_interfaces.srv import FitSuperquadric, Recognize, ReconstructSurface  # noqa: E402
 from tactex_recog.recognition import ModelDatabase, tactile_model  # noqa: E402
 
-DOMAIN_ID = 78
 SHAPES = {'sphere': lambda: trimesh.creation.icosphere(subdivisions=4, radius=0.04),
           'box': lambda: trimesh.creation.box(extents=(0.10, 0.07, 0.05))}
 
@@ -44,7 +43,7 @@ def graph(tmp_path_factory):
     database.save(db_path)
     services = {'fit_superquadric': FitSuperquadric, 'reconstruct_surface': ReconstructSurface,
                 'recognize': Recognize}
-    with served_node('tactex_recog.recog_node', DOMAIN_ID, services, ros_args=('-p', f'database_path:={db_path}'),
+    with served_node('tactex_recog.recog_node', services, ros_args=('-p', f'database_path:={db_path}'),
                      client_name='recog_test_client') as (process, executor, clients):
         node = executor.get_nodes()[0]
         publisher = node.create_publisher(PointCloud2, '/t/contact_cloud', LOCKSTEP)

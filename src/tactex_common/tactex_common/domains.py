@@ -1,0 +1,39 @@
+"""Exclusive ROS domains on one host (pure: no rclpy).
+
+Every graph run, grasp query and node test takes a lease, so concurrent runs and test suites on one machine
+never see each other's topics.
+"""
+
+import fcntl
+from pathlib import Path
+import tempfile
+
+
+class DomainLease:
+    """An exclusive ROS_DOMAIN_ID, held by an flock until released or until its process exits.
+
+    Domains 11..101 by default: below 11 are the ones people pick by hand; above 101 the DDS ports reach
+    Linux's ephemeral port range.
+    """
+
+    def __init__(self, first=11, last=101, lock_dir=None):
+        self._dir = Path(lock_dir or Path(tempfile.gettempdir()) / 'tactex-domains')
+        self._dir.mkdir(parents=True, exist_ok=True)
+        self._file = None
+        self.domain_id = None
+        for domain_id in range(first, last + 1):
+            handle = open(self._dir / f'{domain_id}.lock', 'w')
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                handle.close()
+                continue
+            self._file, self.domain_id = handle, domain_id
+            return
+        raise RuntimeError(f'no free ROS_DOMAIN_ID in {first}..{last}')
+
+    def release(self):
+        """Give the domain back."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None

@@ -1,0 +1,33 @@
+"""DomainLease: concurrent holders never share a ROS domain."""
+
+import subprocess
+import sys
+
+import pytest
+
+from tactex_common.domains import DomainLease
+
+
+def test_concurrent_leases_get_different_domains_and_a_released_one_is_reused(tmp_path):
+    first = DomainLease(first=20, last=22, lock_dir=tmp_path)
+    second = DomainLease(first=20, last=22, lock_dir=tmp_path)
+    assert (first.domain_id, second.domain_id) == (20, 21)
+    first.release()
+    assert DomainLease(first=20, last=22, lock_dir=tmp_path).domain_id == 20
+
+
+def test_a_lease_held_by_another_process_is_skipped_and_a_full_range_is_an_error(tmp_path):
+    holder = subprocess.Popen([sys.executable, '-c', 'import sys, time\n'
+                               'from tactex_common.domains import DomainLease\n'
+                               f'lease = DomainLease(first=30, last=30, lock_dir={str(tmp_path)!r})\n'
+                               'print(lease.domain_id, flush=True)\n'
+                               'time.sleep(60)'], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == '30'
+        with pytest.raises(RuntimeError, match='no free ROS_DOMAIN_ID in 30..30'):
+            DomainLease(first=30, last=30, lock_dir=tmp_path)
+        assert DomainLease(first=30, last=31, lock_dir=tmp_path).domain_id == 31
+    finally:
+        holder.kill()
+        holder.wait()
+    assert DomainLease(first=30, last=30, lock_dir=tmp_path).domain_id == 30  # the holder's exit freed it
