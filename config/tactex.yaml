@@ -37,13 +37,16 @@
   ros__parameters:
     grid_spacing: 0.01
     grid_margin: 0.02
-    gain: 2.0e-5
-    max_speed: 0.15           # [m/s]; with grid_spacing 0.01 tuned on the receiver (dpf+refine, seed 1, 60 s):
-                              # 0.08 m/s and 0.015 m gave coverage@5mm 0.30, 0.15 m/s and 0.01 m give 0.53
+    gain: 6.0e-5
+    max_speed: 0.35           # [m/s]; in contact the fingers realise about a fifth of it (README, Speed
+                              # limit): receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean 0.679 at 0.15 m/s
+                              # and gain 2e-5, 0.825 at 0.35 and 4e-5, 0.844 at 0.35 and 6e-5 (10 refinement
+                              # faces; 0.5 m/s: no gain)
     attractive_charge: 1.0
     repulsive_charge: 0.25    # with the skinned hand, receiver dpf+refine 180 s seeds 1-10 mean 0.893 (0.5: 0.816);
                               # the plain hand's best is 0.5 (bench/variants/plain-hand.yaml)
     isolated_contacts: false  # ExplorationConfig: with the skinned hand they cost the first minute
+    refine_faces: 20          # the paper's 10 left the faster sweeps' gaps open (ExplorationConfig)
     softening: 0.005
     deletion_radius: 0.015
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,

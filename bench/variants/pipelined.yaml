@@ -1,6 +1,7 @@
 # The parameters of bench/results/variants/pipelined (the receiver benchmark of the pipelined lockstep, a
 # one-control-step actuation delay with physics and graph overlapping), measured as a variant; since then the
-# default (config/tactex.yaml) is pipelined too, with the same values.
+# default (config/tactex.yaml) is pipelined too. It differs from the default in the field's speed limit,
+# gain and refinement faces only, session 14's 0.15 m/s, 2e-5 and 10 (README, Speed limit).
 # Default parameters of the tactex graph, keyed by node name (any namespace). The orchestrator passes this
 # file to every node, then a run file with the run's own values (URDF, object, seed, start pose).
 /**/orchestrator:
@@ -47,6 +48,7 @@
     repulsive_charge: 0.25    # with the skinned hand, receiver dpf+refine 180 s seeds 1-10 mean 0.893 (0.5: 0.816);
                               # the plain hand's best is 0.5 (bench/variants/plain-hand.yaml)
     isolated_contacts: false  # ExplorationConfig: with the skinned hand they cost the first minute
+    refine_faces: 10          # the default of that time (config/tactex.yaml: 20)
     softening: 0.005
     deletion_radius: 0.015
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,

@@ -1,7 +1,8 @@
 # Variant of config/tactex.yaml for the plain hand (tip and palm pad sensors only, as in the paper):
 # `tactex bench exploration --no-skin --params-file` (README, Status). Its differences are the field's
-# repulsive_charge, 0.5 in place of 0.25, and the isolated-contact charges, on: the default before the
-# skinned hand.
+# repulsive_charge, 0.5 in place of 0.25, the isolated-contact charges, on, the lockstep strictly in turn
+# (pipelined: false) and the field's speed limit, gain and refinement faces of that time (0.15 m/s, 2e-5,
+# 10): the default before the skinned hand.
 # Default parameters of the tactex graph, keyed by node name (any namespace). The orchestrator passes this
 # file to every node, then a run file with the run's own values (URDF, object, seed, start pose).
 /**/orchestrator:
@@ -47,6 +48,7 @@
     attractive_charge: 1.0
     repulsive_charge: 0.5
     isolated_contacts: true
+    refine_faces: 10          # the default of that time (config/tactex.yaml: 20)
     softening: 0.005
     deletion_radius: 0.015
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,

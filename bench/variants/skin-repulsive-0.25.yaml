@@ -1,6 +1,8 @@
-# Variant of config/tactex.yaml for `tactex bench exploration --params-file` (README, Status): the one
-# difference is the isolated-contact charges, on (the configuration of bench/results/variants/
-# skin-repulsive-0.25, measured when the plain hand was the default and this the variant).
+# Variant of config/tactex.yaml for `tactex bench exploration --params-file` (README, Status): its
+# differences are the isolated-contact charges, on, the lockstep strictly in turn (pipelined: false) and the
+# field's speed limit, gain and refinement faces of that time (0.15 m/s, 2e-5, 10): the configuration of
+# bench/results/variants/skin-repulsive-0.25, measured when the plain hand was the default and this the
+# variant.
 # Default parameters of the tactex graph, keyed by node name (any namespace). The orchestrator passes this
 # file to every node, then a run file with the run's own values (URDF, object, seed, start pose).
 /**/orchestrator:
@@ -46,6 +48,7 @@
     attractive_charge: 1.0
     repulsive_charge: 0.25
     isolated_contacts: true
+    refine_faces: 10          # the default of that time (config/tactex.yaml: 20)
     softening: 0.005
     deletion_radius: 0.015
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,

@@ -51,7 +51,10 @@ class ExplorationConfig:
     growth_step: float = 0.02
     growth_limit: float = 0.06
     refine_period: float = 2.0
-    refine_faces: int = 10
+    # The paper's 10 faces suited the former 0.15 m/s; at 0.35 m/s the sweeps leave more gaps (receiver, 180 s,
+    # coverage@5mm / density CV: seeds 1-3 10 faces 0.914 / 0.930 / 0.922, CV 0.193 / 0.261 / 0.270; seeds
+    # 1-6 20 faces mean 0.947, CV 0.166-0.199; README, Triangulation refinement).
+    refine_faces: int = 20
     # Beyond the paper, off by default: each ball-pivoting triangulation also adds sources this far beyond the
     # open edges of the explored surface (its frontier), where the surface would continue (count per
     # triangulation). 10 sources at 8 mm: more contacts on every run, but coverage@5mm at 180 s (seeds 1-3)

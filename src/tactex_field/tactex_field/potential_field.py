@@ -26,8 +26,8 @@ class FieldConfig:
 
     grid_spacing: float = 0.01
     grid_margin: float = 0.02           # the grid covers the estimated box grown by this on every side
-    gain: float = 2e-5                  # k_v [m^3/s per unit charge]
-    max_speed: float = 0.15
+    gain: float = 6e-5                  # k_v [m^3/s per unit charge]
+    max_speed: float = 0.35             # tuned with the skinned hand (config/tactex.yaml)
     attractive_charge: float = 1.0
     repulsive_charge: float = 0.25      # with the skinned hand (README, Exploration benchmark); plain hand 0.5
     softening: float = 0.005

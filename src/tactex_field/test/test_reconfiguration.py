@@ -176,7 +176,8 @@ def test_the_frontier_option_adds_its_sources_at_each_triangulation_and_is_off_b
     contacts = run.field.repulsive  # the patch, thinned to the repulsive spacing
     triangles = surface_triangles(contacts, run.field.repulsive_normals, config.pivot_radii)
     expected = frontier_points(triangles, config.frontier_step, 4, contacts, config.refined_radius)
-    assert len(added[0]) == 10 and len(added[4]) == 10 + 4  # the face centres, then the frontier
+    faces = config.refine_faces
+    assert len(added[0]) == faces and len(added[4]) == faces + 4  # the face centres, then the frontier
     np.testing.assert_allclose(added[4][len(added[0]):], expected)
 
 
