@@ -17,7 +17,7 @@ def test_concurrent_leases_get_different_domains_and_a_released_one_is_reused(tm
 
 
 def test_a_lease_held_by_another_process_is_skipped_and_a_full_range_is_an_error(tmp_path):
-    holder = subprocess.Popen([sys.executable, '-c', 'import sys, time\n'
+    holder = subprocess.Popen([sys.executable, '-c', 'import time\n'
                                'from tactex_common.domains import DomainLease\n'
                                f'lease = DomainLease(first=30, last=30, lock_dir={str(tmp_path)!r})\n'
                                'print(lease.domain_id, flush=True)\n'
