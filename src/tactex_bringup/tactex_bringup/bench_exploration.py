@@ -84,6 +84,15 @@ def _median(values):
     return float(np.median(values)) if values else None
 
 
+def _median_of_reached(values, not_reached):
+    """Median over every run, one that never reached 95 % (None) counting as ``not_reached`` (inf for T_95,
+    0 for the efficiency); None when the median run did not reach it."""
+    if not values:
+        return None
+    median = float(np.median([not_reached if v is None else v for v in values]))
+    return None if np.isinf(median) or median == not_reached else median
+
+
 def aggregate(runs, strategies, objects):
     """Median figures per object and strategy, plus the acceptance ratios."""
     table = {}
@@ -103,8 +112,8 @@ def aggregate(runs, strategies, objects):
                 'real_time_factor': _median([r['real_time_factor'] for r in group]),
                 'contacts': _median([r['contacts'] for r in group]),
                 't_min_s': _median([r['t_min_s'] for r in group]),
-                't_95_s': _median([r['t_95_s'] for r in group]),
-                'efficiency': _median([r['efficiency'] for r in group]),
+                't_95_s': _median_of_reached([r['t_95_s'] for r in group], np.inf),
+                'efficiency': _median_of_reached([r['efficiency'] for r in group], 0.0),
             }
     ratios = {}
     for obj in objects:

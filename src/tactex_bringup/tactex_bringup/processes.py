@@ -1,4 +1,4 @@
-"""Child processes of a graph run and the ROS domain they share (pure: no rclpy).
+"""Child processes of a graph run and the environment they share (pure: no rclpy).
 
 Every node runs in its own process, started as ``python -m <module> --ros-args ...`` with the run's
 environment. Children ask the kernel to SIGTERM them when the orchestrator dies (PR_SET_PDEATHSIG), so no

@@ -59,3 +59,15 @@ def test_the_solo_runs_set_the_lockstep_themselves_whatever_the_parameter_file_s
     factors = bench_exploration.solo_real_time_factors(tmp_path, 'receiver', 1, params_file=variant)
     assert seen == {'-solo-strict': False, '-solo-pipelined': True}
     assert factors == {'strict': 3.0, 'pipelined': 4.0}
+
+
+def test_a_run_that_never_reaches_95_percent_counts_as_the_latest_in_the_t95_median():
+    def run(seed, t_95):
+        return {'object': 'box', 'strategy': 'dpf', 'seed': seed, 'coverage_5mm': 0.9, 'coverage_10mm': 1.0,
+                'coverage_5mm_at_60s': 0.5, 'density_cv': 0.2, 'reconfigurations': {'small': 1, 'large': 0},
+                'real_time_factor': 3.0, 'contacts': 100, 't_min_s': 2.0, 't_95_s': t_95,
+                'efficiency': None if t_95 is None else 2.0 / t_95}
+    table, _ = bench_exploration.aggregate([run(1, 100.0), run(2, 140.0), run(3, None)], ['dpf'], ['box'])
+    assert table['box/dpf']['t_95_s'] == 140.0 and table['box/dpf']['efficiency'] == 2.0 / 140.0
+    table, _ = bench_exploration.aggregate([run(1, 100.0), run(2, None), run(3, None)], ['dpf'], ['box'])
+    assert table['box/dpf']['t_95_s'] is None and table['box/dpf']['efficiency'] is None
