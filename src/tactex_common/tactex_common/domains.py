@@ -10,7 +10,8 @@ import tempfile
 
 
 class DomainLease:
-    """An exclusive ROS_DOMAIN_ID, held by an flock until released or until its process exits.
+    """An exclusive ROS_DOMAIN_ID, held by an flock until released (or the ``with`` block ends) or until its
+    process exits.
 
     Domains 11..101 by default: below 11 are the ones people pick by hand; above 101 the DDS ports reach
     Linux's ephemeral port range.
@@ -37,3 +38,9 @@ class DomainLease:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info):
+        self.release()

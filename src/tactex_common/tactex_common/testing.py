@@ -30,41 +30,40 @@ def served_node(module, services, namespace='/t', ros_args=(), client_name='test
     does not appear within ``ready_timeout`` s. On exit the node is terminated and, if a request still being
     computed keeps it busy for ``exit_timeout`` s, killed, so no node outlives its test.
     """
-    lease = DomainLease()
-    env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
-    log = tempfile.TemporaryFile()
-    process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', '-r', f'__ns:={namespace}', *ros_args],
-                               env=env, stdout=log, stderr=subprocess.STDOUT)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=lease.domain_id)
-    node = Node(client_name, context=context)
-    clients = {name: node.create_client(kind, f'{namespace}/{name}') for name, kind in services.items()}
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        deadline = time.monotonic() + ready_timeout
-        for name, client in clients.items():
-            while not client.wait_for_service(timeout_sec=0.5):
-                if process.poll() is not None:
-                    log.seek(0)
-                    raise RuntimeError(f'{module} exited with code {process.returncode}:\n'
-                                       f'{log.read().decode(errors="replace")}')
-                if time.monotonic() > deadline:
-                    raise TimeoutError(f'service {namespace}/{name} did not appear within {ready_timeout} s')
-        yield process, executor, clients
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        process.terminate()
+    with DomainLease() as lease:  # released however the block ends
+        env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                   AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
+        log = tempfile.TemporaryFile()
+        process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', '-r', f'__ns:={namespace}',
+                                    *ros_args], env=env, stdout=log, stderr=subprocess.STDOUT)
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=lease.domain_id)
+        node = Node(client_name, context=context)
+        clients = {name: node.create_client(kind, f'{namespace}/{name}') for name, kind in services.items()}
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
         try:
-            process.wait(timeout=exit_timeout)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-        log.close()
-        lease.release()
+            deadline = time.monotonic() + ready_timeout
+            for name, client in clients.items():
+                while not client.wait_for_service(timeout_sec=0.5):
+                    if process.poll() is not None:
+                        log.seek(0)
+                        raise RuntimeError(f'{module} exited with code {process.returncode}:\n'
+                                           f'{log.read().decode(errors="replace")}')
+                    if time.monotonic() > deadline:
+                        raise TimeoutError(f'service {namespace}/{name} did not appear within {ready_timeout} s')
+            yield process, executor, clients
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
+            process.terminate()
+            try:
+                process.wait(timeout=exit_timeout)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+            log.close()
 
 
 def call(executor, client, request, timeout):

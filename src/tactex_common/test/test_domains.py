@@ -13,7 +13,9 @@ def test_concurrent_leases_get_different_domains_and_a_released_one_is_reused(tm
     second = DomainLease(first=20, last=22, lock_dir=tmp_path)
     assert (first.domain_id, second.domain_id) == (20, 21)
     first.release()
-    assert DomainLease(first=20, last=22, lock_dir=tmp_path).domain_id == 20
+    with DomainLease(first=20, last=22, lock_dir=tmp_path) as third:
+        assert third.domain_id == 20
+    assert DomainLease(first=20, last=22, lock_dir=tmp_path).domain_id == 20  # the block gave it back
 
 
 def test_a_lease_held_by_another_process_is_skipped_and_a_full_range_is_an_error(tmp_path):
