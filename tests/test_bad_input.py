@@ -17,7 +17,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.action import Explore
 from tactex_sim.hand_description import default_urdf_path
@@ -28,8 +28,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def node_env():
-    return dict(os.environ, ROS_DOMAIN_ID=str(LEASE.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                AMENT_PREFIX_PATH=sys.prefix)
+    return ros_environment(LEASE.domain_id)
 
 
 def start(module, *params, namespace='/fz'):

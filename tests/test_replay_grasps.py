@@ -6,7 +6,6 @@ latest set must give the same faces and the same ranking.
 """
 
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -18,7 +17,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 from tactex_grasp.grasp_msgs import affordance_dict
 from tactex_interfaces.srv import GetGraspAffordances
 
@@ -38,8 +37,7 @@ def test_replayed_bag_gives_the_ranking_of_its_final_point_set(tmp_path, run_tac
     expected = json.loads((tmp_path / 'offline.json').read_text())
     assert expected, 'the run must give affordances for the ranking to be compared'
 
-    env = dict(os.environ, ROS_DOMAIN_ID=str(LEASE.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               AMENT_PREFIX_PATH=sys.prefix)
+    env = ros_environment(LEASE.domain_id)
     log = tempfile.TemporaryFile()
     grasp = subprocess.Popen([sys.executable, '-m', 'tactex_grasp.grasp_node', '--ros-args', '-r', '__ns:=/tactex'],
                              env=env, stdout=log, stderr=subprocess.STDOUT)

@@ -104,9 +104,9 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Header
 
-    from tactex_bringup.processes import NodeProcess, ros_environment, sigint_held, stop_all
+    from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
     from tactex_common.conversions import cloud_to_msg
-    from tactex_common.domains import DomainLease
+    from tactex_common.domains import DomainLease, ros_environment
     from tactex_interfaces.srv import GetGraspAffordances
 
     lease, processes, context, node = None, [], rclpy.Context(), None

@@ -26,9 +26,9 @@ from sensor_msgs.msg import PointCloud2
 import yaml
 
 from tactex_bringup import bag_io, evaluation
-from tactex_bringup.processes import NodeProcess, ros_environment, sigint_held, stop_all
+from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
 from tactex_common.conversions import cloud_from_msg, ns_from_time
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_field.potential_field import ObjectEstimate

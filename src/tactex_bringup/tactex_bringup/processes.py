@@ -1,4 +1,4 @@
-"""Child processes of a graph run and the environment they share (pure: no rclpy).
+"""Child processes of a graph run (pure: no rclpy).
 
 Every node runs in its own process, started as ``python -m <module> --ros-args ...`` with the run's
 environment. Children ask the kernel to SIGTERM them when the orchestrator dies (PR_SET_PDEATHSIG), so no
@@ -7,7 +7,6 @@ process of the graph outlives the CLI even when the CLI is killed.
 
 import contextlib
 import ctypes
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -43,19 +42,6 @@ def sigint_held():
             previous(signal.SIGINT, None)      # Python's handler: KeyboardInterrupt, here, outside rclpy
         elif received and previous == signal.SIG_DFL:
             signal.raise_signal(signal.SIGINT)
-
-
-def ros_environment(domain_id, discovery_range='LOCALHOST'):
-    """Environment of the run's processes: its domain, discovery kept on this host by default."""
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range
-    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-    prefixes = [p for p in env.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
-    if sys.prefix not in prefixes:
-        env['AMENT_PREFIX_PATH'] = os.pathsep.join([sys.prefix] + prefixes)
-    env['PYTHONUNBUFFERED'] = '1'
-    return env
 
 
 class NodeProcess:

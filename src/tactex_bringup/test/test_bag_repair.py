@@ -17,13 +17,12 @@ from std_msgs.msg import String
 
 from tactex_bringup.bag_io import BagWriter, build_typestore, read_messages_mcap, read_messages_rosbags, topic_counts
 from tactex_bringup.bag_repair import BagRepairError, repair_bag
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 from tactex_interfaces.msg import TactileContactArray
 
 NS = '/t'
 LEASE = DomainLease()  # this module's own ROS domain while the test process runs
-ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-           'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
+ROS_ENV = ros_environment(LEASE.domain_id)
 TYPESTORE = build_typestore()
 PAYLOAD = 'x' * 4000  # about 4 kB per message: a 1 MiB chunk holds some 260 of them
 
@@ -163,7 +162,7 @@ def test_sigkilled_recorder_bag_is_recovered(node, tmp_path):
     contacts = node.create_publisher(TactileContactArray, f'{NS}/contacts', qos)
     recorder = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.recorder_node', '--ros-args',
                                  '-p', f'bag_path:={bag}', '-p', f'topic_prefixes:=[{NS}]', '-r', f'__ns:={NS}'],
-                                env={**os.environ, **ROS_ENV}, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                env=ROS_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 30
         while not (chat.get_subscription_count() and contacts.get_subscription_count()):

@@ -19,7 +19,7 @@ import pytest
 
 from tactex_bringup.bag_io import build_typestore
 from tactex_bringup.foxglove_bridge import FoxgloveMirror
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 
 SUBPROTOCOLS = ('foxglove.sdk.v1', 'foxglove.websocket.v1')
 WS_GUID = '258EAFA5-E914-47DA-95CA-C5AB0DC85B11'
@@ -220,15 +220,14 @@ def test_mirror_port_in_use_names_the_port():
 
 NS = '/fox'
 LEASE = DomainLease()  # this module's own ROS domain while the test process runs
-ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-           'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
+ROS_ENV = ros_environment(LEASE.domain_id)
 
 
 def start_recorder(bag, port):
     return subprocess.Popen([sys.executable, '-m', 'tactex_bringup.recorder_node', '--ros-args',
                              '-p', f'bag_path:={bag}', '-p', f'foxglove_port:={port}',
                              '-p', f'topic_prefixes:=["{NS}"]', '-r', f'__ns:={NS}'],
-                            env={**os.environ, **ROS_ENV}, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            env=ROS_ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
 
 

@@ -1,6 +1,5 @@
 """The recorder as a process: it records what this test publishes and leaves a readable bag on SIGINT/SIGTERM."""
 
-import os
 import signal
 import subprocess
 import sys
@@ -15,19 +14,18 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags, topic_counts
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 from tactex_interfaces.msg import TactileContactArray
 
 N = 50
 NS = '/t'
 LEASE = DomainLease()  # this module's own ROS domain while the test process runs
-ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-           'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
+ROS_ENV = ros_environment(LEASE.domain_id)
 
 
 def start_recorder(*args):
     return subprocess.Popen([sys.executable, '-m', 'tactex_bringup.recorder_node', '--ros-args', *args,
-                             '-r', f'__ns:={NS}'], env={**os.environ, **ROS_ENV},
+                             '-r', f'__ns:={NS}'], env=ROS_ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 

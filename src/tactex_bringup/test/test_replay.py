@@ -18,14 +18,13 @@ from sensor_msgs.msg import JointState
 from tactex_bringup.bag_io import BagWriter, build_typestore
 from tactex_bringup.cli_tools import register
 from tactex_bringup.replay import CLOCK, Event, ReplayError, bag_namespace, plan, run_paced, topic_map
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import TactileContactArray
 
 TOPICS = ['/clock', '/rosout', '/parameter_events', '/tactex/contacts', '/tactex/joint_states', '/other/x']
 LEASE = DomainLease()  # this module's own ROS domain while the test process runs
-ROS_ENV = {'ROS_DOMAIN_ID': str(LEASE.domain_id), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-           'AMENT_PREFIX_PATH': os.environ.get('AMENT_PREFIX_PATH', sys.prefix)}
+ROS_ENV = ros_environment(LEASE.domain_id)
 
 
 # ---- pure ---------------------------------------------------------------------------------------------------
@@ -95,7 +94,7 @@ def _handler_main(argv):
 def run_cli(*argv, timeout=60):
     code = f'import sys; from test_replay import _handler_main; sys.exit(_handler_main({list(argv)!r}))'
     return subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=timeout,
-                          env={**os.environ, **ROS_ENV, 'PYTHONPATH': os.path.dirname(__file__)})
+                          env={**ROS_ENV, 'PYTHONPATH': os.path.dirname(__file__)})
 
 
 @pytest.fixture(scope='module')

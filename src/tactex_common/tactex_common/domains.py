@@ -1,11 +1,13 @@
-"""Exclusive ROS domains on one host (pure: no rclpy).
+"""Exclusive ROS domains on one host and the environment of a process in one (pure: no rclpy).
 
 Every graph run, grasp query and node test takes a lease, so concurrent runs and test suites on one machine
 never see each other's topics.
 """
 
 import fcntl
+import os
 from pathlib import Path
+import sys
 import tempfile
 
 
@@ -44,3 +46,17 @@ class DomainLease:
 
     def __exit__(self, *exc_info):
         self.release()
+
+
+def ros_environment(domain_id, discovery_range='LOCALHOST'):
+    """Environment of the processes of a run or test in ``domain_id``: the current one with that domain,
+    discovery kept on this host by default, this interpreter's prefix among the ament prefixes."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = discovery_range
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    prefixes = [p for p in env.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    if sys.prefix not in prefixes:
+        env['AMENT_PREFIX_PATH'] = os.pathsep.join([sys.prefix] + prefixes)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env

@@ -6,7 +6,6 @@ own, so it does not disturb a test process that uses rclpy otherwise.
 """
 
 import contextlib
-import os
 import subprocess
 import sys
 import tempfile
@@ -16,7 +15,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 
 
 @contextlib.contextmanager
@@ -31,8 +30,7 @@ def served_node(module, services, namespace='/t', ros_args=(), client_name='test
     computed keeps it busy for ``exit_timeout`` s, killed, so no node outlives its test.
     """
     with DomainLease() as lease:  # released however the block ends
-        env = dict(os.environ, ROS_DOMAIN_ID=str(lease.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-                   AMENT_PREFIX_PATH=os.environ.get('AMENT_PREFIX_PATH', sys.prefix), PYTHONUNBUFFERED='1')
+        env = ros_environment(lease.domain_id)
         log = tempfile.TemporaryFile()
         process = subprocess.Popen([sys.executable, '-m', module, '--ros-args', '-r', f'__ns:={namespace}',
                                     *ros_args], env=env, stdout=log, stderr=subprocess.STDOUT)

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from tactex_common.domains import DomainLease
+from tactex_common.domains import DomainLease, ros_environment
 
 
 def test_concurrent_leases_get_different_domains_and_a_released_one_is_reused(tmp_path):
@@ -33,3 +33,11 @@ def test_a_lease_held_by_another_process_is_skipped_and_a_full_range_is_an_error
         holder.kill()
         holder.wait()
     assert DomainLease(first=30, last=30, lock_dir=tmp_path).domain_id == 30  # the holder's exit freed it
+
+
+def test_the_environment_of_a_domain_keeps_discovery_on_this_host_and_finds_this_interpreter(monkeypatch):
+    monkeypatch.setenv('AMENT_PREFIX_PATH', '/opt/elsewhere')
+    env = ros_environment(42)
+    assert env['ROS_DOMAIN_ID'] == '42' and env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+    assert env['AMENT_PREFIX_PATH'].split(':') == [sys.prefix, '/opt/elsewhere']
+    assert ros_environment(42, 'SUBNET')['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
