@@ -46,6 +46,9 @@ def test_summary_has_every_field(short_run):
     assert 0.0 < summary['coverage_5mm'] <= summary['coverage_10mm'] <= 1.0
     assert summary['chamfer_contacts_to_surface_mm'] < 3.0  # contacts lie on the true surface
     assert Path(summary['object_mesh']).is_file()
+    cpu = summary['cpu_ms_per_step']  # every node's CPU time during the exploration, per control step
+    assert set(cpu) >= {'sim', 'tactile', 'field', 'vmc', 'recorder'} and min(cpu.values()) >= 0.0
+    assert all(cpu[node] > 0 for node in ('sim', 'tactile', 'field', 'vmc'))  # the lockstep chain works each step
 
 
 def test_bag_reads_back_with_rosbags_and_mcap(short_run):

@@ -24,6 +24,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pybullet</exec_depend>
+  <exec_depend>python3-psutil</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -287,7 +287,10 @@ class Run:
         return future.result()
 
     def explore(self, on_progress=None):
-        """Send the Explore goal and wait for its result; ``on_progress(feedback, cloud)`` is called as it goes."""
+        """Send the Explore goal and wait for its result; ``on_progress(feedback, cloud)`` is called as it goes.
+
+        Returns (result, wall seconds, {node: CPU seconds it used meanwhile}).
+        """
         goal = Explore.Goal(sim_time_budget=float(self.options.sim_time), strategy=self.options.strategy,
                             seed=int(self.options.seed))
         goal.object_pose_estimate.position.x, goal.object_pose_estimate.position.y, \
@@ -304,17 +307,20 @@ class Run:
         if not handle.accepted:
             raise GraphError('the field rejected the Explore goal')
         started = time.monotonic()
+        cpu_before = {process.name: process.cpu_time() for process in self.processes}
         result_future = handle.get_result_async()
         while not result_future.done():
             self.spin(0.05)
             if on_progress:
                 on_progress(self.monitor.feedback, self.monitor.cloud)
         wall = time.monotonic() - started
+        node_cpu = {process.name: after - cpu_before[process.name] for process in self.processes
+                    if (after := process.cpu_time()) is not None and cpu_before[process.name] is not None}
         result = result_future.result().result
         deadline = time.monotonic() + 10.0
         while not self.monitor.cloud_complete() and time.monotonic() < deadline:
             self.spin(0.05)
-        return result, wall
+        return result, wall, node_cpu
 
     def close(self):
         """Stop every process (the recorder finalises its bag), release the domain, keep the logs in the bag."""
@@ -338,8 +344,9 @@ class Run:
         return codes
 
 
-def summarize(run, result, wall_time):
-    """The run's figures (see README); metrics from the final contact cloud against the true mesh."""
+def summarize(run, result, wall_time, node_cpu):
+    """The run's figures (see README); metrics from the final contact cloud against the true mesh.
+    ``node_cpu`` {node: CPU seconds during the exploration} gives the CPU milliseconds per control step."""
     options, scene = run.options, run.scene
     points = cloud_from_msg(run.monitor.cloud)[0] if run.monitor.cloud is not None else np.zeros((0, 3))
     metrics = evaluation.summarize_metrics(points, scene)
@@ -348,6 +355,7 @@ def summarize(run, result, wall_time):
         'sim_time_s': round(float(result.sim_time), 6), 'wall_time_s': round(wall_time, 3),
         'real_time_factor': round(float(result.sim_time) / wall_time, 3) if wall_time > 0 else None,
         'termination': result.termination, 'steps': int(result.steps), 'contacts': int(len(points)),
+        'cpu_ms_per_step': {name: round(1e3 * cpu / max(int(result.steps), 1), 3) for name, cpu in node_cpu.items()},
         'contact_readings': int(result.contact_readings),
         'attractive_sources_left': int(result.attractive_sources_left),
         'repulsive_sources': int(result.repulsive_sources),
@@ -372,8 +380,8 @@ def run_exploration(options, progress=None):
     began = time.monotonic()
     with Run(options) as run:
         run.start()
-        result, wall = run.explore(progress)
-        summary = summarize(run, result, wall)
+        result, wall, node_cpu = run.explore(progress)
+        summary = summarize(run, result, wall, node_cpu)
     # after the graph is down and the bag is final
     summary['total_wall_time_s'] = round(time.monotonic() - began, 3)
     summary['bag'] = str(run.bag_path)

@@ -14,6 +14,8 @@ import sys
 import threading
 import time
 
+import psutil
+
 _PR_SET_PDEATHSIG = 1
 
 
@@ -58,6 +60,14 @@ class NodeProcess:
     def alive(self):
         """True while the process runs."""
         return self.process.poll() is None
+
+    def cpu_time(self):
+        """CPU seconds (user + system) the process has used so far; None once it has exited."""
+        try:
+            times = psutil.Process(self.process.pid).cpu_times()
+        except psutil.Error:
+            return None
+        return times.user + times.system
 
     def tail(self, lines=8):
         """The last lines of the node's log."""

@@ -1,7 +1,10 @@
 import numpy as np
 import pytest
 
-from tactex_sim.sensor_model import OrientedPointSet, SensorGeometry, read_sensors, rotation_z_axis, sensors_from_urdf
+from scipy.spatial.transform import Rotation
+
+from tactex_sim.sensor_model import (OrientedPointSet, SensorGeometry, read_sensors, rotation_matrix, rotation_z_axis,
+                                     sensors_from_urdf)
 
 URDF = """<robot name="r">
   <link name="base"/>
@@ -60,6 +63,14 @@ def test_pad_normal_is_the_pad_axis_and_true_normals_are_an_option():
     np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0), 'true')[1].normal,
                                [0, 0, 1])
     np.testing.assert_allclose(rotation_z_axis(rotated), [0, -1, 0], atol=1e-12)
+
+
+def test_rotation_matrix_of_a_quaternion_matches_scipy_and_normalises():
+    quaternions = np.random.default_rng(3).normal(size=(200, 4))  # not unit: the matrix normalises
+    for quaternion in quaternions:
+        matrix = rotation_matrix(quaternion)
+        np.testing.assert_allclose(matrix, Rotation.from_quat(quaternion).as_matrix(), atol=1e-15)
+        np.testing.assert_allclose(matrix @ matrix.T, np.eye(3), atol=1e-14)
 
 
 def test_phalanx_skin_normal_points_to_the_nearest_point_of_its_axis():
