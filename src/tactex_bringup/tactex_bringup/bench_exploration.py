@@ -134,8 +134,9 @@ def _variant(params_file, skin):
 
 
 def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant=''):
-    """The result table as markdown; ``solo`` = (object, seed, {'pipelined': RTF, 'strict': RTF}) of the runs
-    alone on the machine; ``variant`` names what differs from the default configuration."""
+    """The result table as markdown; ``solo`` = (object, seed, {'pipelined': RTF, 'strict': RTF}, {'pipelined':
+    {node: CPU ms per control step}, 'strict': ...}) of the runs alone on the machine; ``variant`` names what
+    differs from the default configuration."""
     lines = [f'# Exploration benchmark ({sim_time:g} s sim, seeds {", ".join(map(str, seeds))}; medians)', '',
              *([f'Variant: {variant}.', ''] if variant else []),
              f'RTF: real-time factor with {jobs} explorations at once on {os.cpu_count()} cores.', '',
@@ -150,10 +151,16 @@ def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant='')
                      f"{fmt(row['real_time_factor'], 2)} | {fmt(row['contacts'], 0)} | {fmt(row['t_min_s'], 1)} | "
                      f"{'not reached' if row['t_95_s'] is None else fmt(row['t_95_s'], 1)} | {fmt(row['efficiency'])} |")
     lines += ['', '## Ratios', ''] + [f'- {k}: {v:.3f}' for k, v in ratios.items()]
-    obj, seed, factors = solo
+    obj, seed, factors, cpu = solo
+
+    def cpu_line(label):
+        nodes = sorted(cpu.get(label, {}).items(), key=lambda item: -item[1])
+        return ', '.join(f'{node} {ms:.1f}' for node, ms in nodes) or '—'
     lines += ['', f'## Real-time factor of one run alone ({obj}, dpf+refine, seed {seed}, 60 s)', '',
-              f"- strictly in turn (sim parameter pipelined: false): {factors['strict']}",
-              f"- pipelined lockstep (pipelined: true, the default): {factors['pipelined']}"]
+              f"- strictly in turn (sim parameter pipelined: false): {factors['strict']}; CPU ms per control step: "
+              f"{cpu_line('strict')}",
+              f"- pipelined lockstep (pipelined: true, the default): {factors['pipelined']}; CPU ms per control "
+              f"step: {cpu_line('pipelined')}"]
     Path(path).write_text('\n'.join(lines) + '\n')
 
 
@@ -201,10 +208,11 @@ def configured_max_speed(params_file=None):
 
 
 def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_file=None, skin=True):
-    """{'strict': RTF, 'pipelined': RTF} of one dpf+refine exploration alone on the machine, with the
-    parameters and the sim parameter pipelined false (strictly in turn), then true, whatever the file says."""
+    """({'strict': RTF, 'pipelined': RTF}, {'strict': {node: CPU ms per control step}, 'pipelined': ...}) of one
+    dpf+refine exploration alone on the machine, with the parameters and the sim parameter pipelined false
+    (strictly in turn), then true, whatever the file says."""
     import yaml
-    factors = {}
+    factors, cpu = {}, {}
     for label in ('strict', 'pipelined'):
         params = _params(params_file)
         params['/**/sim']['ros__parameters']['pipelined'] = label == 'pipelined'
@@ -213,7 +221,8 @@ def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_fi
         summary = run_one(object_name, 'dpf+refine', seed, sim_time, runs_dir, run_params, tag=f'-solo-{label}',
                           skin=skin)
         factors[label] = summary.get('real_time_factor')
-    return factors
+        cpu[label] = summary.get('cpu_ms_per_step', {})
+    return factors, cpu
 
 
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
@@ -238,15 +247,16 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
             log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: coverage@5mm "
                 f"{summary['coverage_5mm']:.3f}, RTF {summary['real_time_factor']}")
     table, ratios = aggregate(runs, strategies, objects)
-    solo = solo_real_time_factors(runs_dir, objects[0], seeds[0], params_file=params_file, skin=skin)
-    log(f'{objects[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}')
+    solo, solo_cpu = solo_real_time_factors(runs_dir, objects[0], seeds[0], params_file=params_file, skin=skin)
+    log(f'{objects[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}, CPU ms per control step {solo_cpu}')
     if solo['pipelined'] and solo['strict']:
         ratios['real-time factor alone, pipelined / strict lockstep'] = solo['pipelined'] / solo['strict']
     (out_dir / 'exploration.json').write_text(json.dumps(
         {'sim_time_s': sim_time, 'seeds': list(seeds), 'jobs': jobs, 'params_file': params_file and str(params_file),
          'skin': skin, 'times_s': times.tolist(), 'runs': runs,
-         'medians': table, 'ratios': ratios, 'solo_real_time_factor': solo}, indent=1))
+         'medians': table, 'ratios': ratios, 'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu},
+        indent=1))
     write_markdown(out_dir / 'exploration.md', table, ratios, sim_time, seeds, jobs,
-                   (objects[0], seeds[0], solo), variant=_variant(params_file, skin))
+                   (objects[0], seeds[0], solo, solo_cpu), variant=_variant(params_file, skin))
     plot(out_dir, runs, table, strategies, objects, times)
     return table, ratios

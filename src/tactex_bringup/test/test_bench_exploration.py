@@ -27,12 +27,13 @@ def test_a_variant_benchmark_passes_its_parameters_and_hand_to_every_run(tmp_pat
 
 
 def test_the_markdown_names_the_variant(tmp_path):
-    solo = ('receiver', 1, {'strict': 2.0, 'pipelined': 3.0})
+    solo = ('receiver', 1, {'strict': 2.0, 'pipelined': 3.0}, {'strict': {'sim': 6.0, 'field': 4.25}, 'pipelined': {}})
     bench_exploration.write_markdown(tmp_path / 'a.md', {}, {}, 180.0, [1], 2, solo,
                                      variant=bench_exploration._variant('v.yaml', False))
     bench_exploration.write_markdown(tmp_path / 'b.md', {}, {}, 180.0, [1], 2, solo)
     assert 'Variant: parameters v.yaml, the hand without skins.' in (tmp_path / 'a.md').read_text()
     assert 'Variant' not in (tmp_path / 'b.md').read_text()
+    assert 'CPU ms per control step: sim 6.0, field 4.2' in (tmp_path / 'b.md').read_text()  # heaviest first
 
 
 def test_a_missing_or_foreign_parameter_file_is_refused_before_any_run(tmp_path, capsys):
@@ -49,16 +50,17 @@ def test_the_solo_runs_set_the_lockstep_themselves_whatever_the_parameter_file_s
 
     def fake_run_one(object_name, strategy, seed, sim_time, runs_dir, params_file, tag, skin):
         seen[tag] = yaml.safe_load(params_file.read_text())['/**/sim']['ros__parameters']['pipelined']
-        return {'real_time_factor': 4.0 if seen[tag] else 3.0}
+        return {'real_time_factor': 4.0 if seen[tag] else 3.0, 'cpu_ms_per_step': {'sim': 5.0 if seen[tag] else 6.0}}
 
     monkeypatch.setattr(bench_exploration, 'run_one', fake_run_one)
     variant = tmp_path / 'pipelined.yaml'
     params = yaml.safe_load(default_params_file().read_text())
     params['/**/sim']['ros__parameters']['pipelined'] = True
     variant.write_text(yaml.safe_dump(params))
-    factors = bench_exploration.solo_real_time_factors(tmp_path, 'receiver', 1, params_file=variant)
+    factors, cpu = bench_exploration.solo_real_time_factors(tmp_path, 'receiver', 1, params_file=variant)
     assert seen == {'-solo-strict': False, '-solo-pipelined': True}
     assert factors == {'strict': 3.0, 'pipelined': 4.0}
+    assert cpu == {'strict': {'sim': 6.0}, 'pipelined': {'sim': 5.0}}
 
 
 def test_a_run_that_never_reaches_95_percent_counts_as_the_latest_in_the_t95_median():
