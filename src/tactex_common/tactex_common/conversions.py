@@ -65,10 +65,11 @@ def _float64_array(values):
 
 
 def raw_contacts_to_msg(contacts, header):
-    """RawContactArray of contact dicts (keys sensor_id, sensor and those of RAW_CONTACT_FIELDS)."""
-    arrays = {name: _float64_array([c[name] for c in contacts]) for name in RAW_CONTACT_FIELDS}
-    return RawContactArray(header=header, sensor_id=array.array('H', [c['sensor_id'] for c in contacts]),
-                           sensor=[c['sensor'] for c in contacts], **arrays)
+    """RawContactArray of contact columns: 'sensor_id' (n), 'sensor' (n names) and the n×k arrays (n for k = 1)
+    of RAW_CONTACT_FIELDS."""
+    arrays = {name: _float64_array(contacts[name]) for name in RAW_CONTACT_FIELDS}
+    return RawContactArray(header=header, sensor_id=array.array('H', np.asarray(contacts['sensor_id'], dtype=int)),
+                           sensor=list(contacts['sensor']), **arrays)
 
 
 def _entry_arrays(msg, topic, widths, per_entry=('sensor',)):

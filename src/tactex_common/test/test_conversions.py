@@ -47,15 +47,16 @@ def test_time_conversion_is_exact():
 
 def test_raw_contacts_round_trip_through_cdr_bit_for_bit():
     rng = np.random.default_rng(0)
-    contacts = [dict({name: rng.normal(size=width) if width > 1 else float(rng.normal())
-                      for name, width in RAW_CONTACT_FIELDS.items()}, sensor_id=i * 7, sensor=f's{i}')
-                for i in range(5)]
+    contacts = dict({name: rng.normal(size=(5, width) if width > 1 else 5) for name, width in RAW_CONTACT_FIELDS.items()},
+                    sensor_id=np.arange(5) * 7, sensor=[f's{i}' for i in range(5)])
     msg = raw_contacts_to_msg(contacts, Header(frame_id='world'))
+    assert list(msg.sensor) == ['s0', 's1', 's2', 's3', 's4']
     sensor_ids, arrays = raw_contacts_from_msg(deserialize_message(serialize_message(msg), RawContactArray))
     assert sensor_ids.tolist() == [0, 7, 14, 21, 28]
     for name in RAW_CONTACT_FIELDS:
-        np.testing.assert_array_equal(arrays[name], np.reshape([c[name] for c in contacts], (5, -1)))
-    empty_ids, empty = raw_contacts_from_msg(raw_contacts_to_msg([], Header()))
+        np.testing.assert_array_equal(arrays[name], np.reshape(contacts[name], (5, -1)))
+    no_contacts = dict({name: [] for name in RAW_CONTACT_FIELDS}, sensor_id=[], sensor=[])
+    empty_ids, empty = raw_contacts_from_msg(raw_contacts_to_msg(no_contacts, Header()))
     assert len(empty_ids) == 0 and all(a.shape == (0, RAW_CONTACT_FIELDS[n]) for n, a in empty.items())
 
 

@@ -143,28 +143,29 @@ class HandSimulation:
                 np.array([s[3] for s in states]))
 
     def sensor_contacts(self):
-        """Contact points between sensor links and the object, as dicts (see sensor_model.read_sensors)."""
-        points = self._client.getContactPoints(bodyA=self.hand, bodyB=self.object)
-        touching = sorted({p[3] for p in points if p[3] in self._sensor_id_of_link})
-        if not touching:
-            return []
-        poses = dict(zip(touching, self._client.getLinkStates(self.hand, touching)))
-        contacts = []
-        for p in points:
-            link = p[3]
-            if link not in self._sensor_id_of_link:
-                continue
-            contacts.append({
-                'sensor_id': self._sensor_id_of_link[link],
-                'sensor': self.sensor_links[self._sensor_id_of_link[link]],
-                'sensor_position': np.array(poses[link][4]),
-                'sensor_orientation': np.array(poses[link][5]),
-                'position_on_sensor': np.array(p[5]),
-                'position_on_object': np.array(p[6]),
-                'normal_on_object': np.array(p[7]),
-                'normal_force': float(p[9]),
-            })
-        return contacts
+        """This step's contact points between sensor links and the object, as columns (the RawContactArray's):
+        'sensor_id' (n ints), 'sensor' (n link names) and float arrays 'sensor_position', 'position_on_sensor',
+        'position_on_object', 'normal_on_object' (n×3), 'sensor_orientation' (n×4, xyzw), 'normal_force' (n).
+
+        Columns straight from PyBullet's tuples: a dict of small arrays per contact point, stacked again for the
+        message, cost the sim node ~1 ms per control step with the skinned hand's ~35 points.
+        """
+        points = [p for p in self._client.getContactPoints(bodyA=self.hand, bodyB=self.object)
+                  if p[3] in self._sensor_id_of_link]
+        links = [p[3] for p in points]
+        touching = sorted(set(links))
+        poses = dict(zip(touching, self._client.getLinkStates(self.hand, touching))) if touching else {}
+        sensor_ids = [self._sensor_id_of_link[link] for link in links]
+
+        def column(values, width):
+            return np.array(values, dtype=float).reshape(-1, width)
+        return {'sensor_id': np.array(sensor_ids, dtype=int), 'sensor': [self.sensor_links[i] for i in sensor_ids],
+                'sensor_position': column([poses[link][4] for link in links], 3),
+                'sensor_orientation': column([poses[link][5] for link in links], 4),
+                'position_on_sensor': column([p[5] for p in points], 3),
+                'position_on_object': column([p[6] for p in points], 3),
+                'normal_on_object': column([p[7] for p in points], 3),
+                'normal_force': np.array([p[9] for p in points], dtype=float)}
 
     def close(self):
         """Disconnect the physics client and remove the decimated collision mesh."""

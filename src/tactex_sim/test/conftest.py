@@ -5,8 +5,9 @@ import pytest
 
 
 def _press_on_box(start, joint, until=bool, urdf=None, config=None):
-    """(raw contacts of the first step that satisfies ``until``, the sensor link names): the hand starts at the
-    joint positions ``start`` beside the built-in box and ``joint`` moves toward it at -0.02 (m/s)."""
+    """(raw contacts of the first step that satisfies ``until``, one dict per contact as read_sensors takes them,
+    the sensor link names): the hand starts at the joint positions ``start`` beside the built-in box and
+    ``joint`` moves toward it at -0.02 (m/s)."""
     from tactex_sim.hand_description import default_urdf_path
     from tactex_sim.objects import resolve_object
     from tactex_sim.simulation import HandSimulation, PhysicsConfig
@@ -20,7 +21,8 @@ def _press_on_box(start, joint, until=bool, urdf=None, config=None):
         for _ in range(100):
             sim.command(velocities)
             sim.step()
-            contacts = sim.sensor_contacts()
+            columns = sim.sensor_contacts()
+            contacts = [{name: values[i] for name, values in columns.items()} for i in range(len(columns['sensor']))]
             if until(contacts):
                 break
     finally:
