@@ -47,8 +47,8 @@ def test_time_conversion_is_exact():
 
 def test_raw_contacts_round_trip_through_cdr_bit_for_bit():
     rng = np.random.default_rng(0)
-    contacts = dict({name: rng.normal(size=(5, width) if width > 1 else 5) for name, width in RAW_CONTACT_FIELDS.items()},
-                    sensor_id=np.arange(5) * 7, sensor=[f's{i}' for i in range(5)])
+    columns = {name: rng.normal(size=(5, width) if width > 1 else 5) for name, width in RAW_CONTACT_FIELDS.items()}
+    contacts = dict(columns, sensor_id=np.arange(5) * 7, sensor=[f's{i}' for i in range(5)])
     msg = raw_contacts_to_msg(contacts, Header(frame_id='world'))
     assert list(msg.sensor) == ['s0', 's1', 's2', 's3', 's4']
     sensor_ids, arrays = raw_contacts_from_msg(deserialize_message(serialize_message(msg), RawContactArray))

@@ -218,9 +218,9 @@ def squared_distances(points, probes):
     """Squared distances (n×m) between the rows of ``points`` (n×3) and ``probes`` (m×3).
 
     Per coordinate, with n or m along the rows' inner axis, whichever is longer: numpy broadcasts and reduces
-    along a 3-long innermost axis (an n×m×3 offset array) ten times slower for the field's hundreds of sources
-    against a handful of fingertips. The terms are summed x + z, then + y, as numpy's einsum over that axis
-    did, so the figures are the same to the last bit (runs stay reproducible across the change).
+    along a 3-long innermost axis (an n×m×3 offset array) five to ten times slower for the field's thousands
+    of sources against a handful of fingertips. The terms are summed x + z, then + y, as numpy's einsum over
+    that axis did, so the figures are the same to the last bit (runs stay reproducible across the change).
     """
     if len(probes) > len(points):
         return _squared_distances(points.T, np.ascontiguousarray(probes.T))

@@ -108,6 +108,7 @@ def rotation_matrix(quaternion_xyzw):
 def _skin_normal(sensor, location, link_position, link_orientation):
     """The object's outward normal estimated from a skin's shape at ``location`` (world frame, unit)."""
     rotation = rotation_matrix(link_orientation)
+    # A contiguous inverse, as scipy's: numpy's product with a transposed view rounds differently.
     local = rotation.T.copy() @ (location - np.asarray(link_position, dtype=float))
     if sensor.kind == 'capsule':
         start, end = np.asarray(sensor.centre), np.asarray(sensor.extent)
