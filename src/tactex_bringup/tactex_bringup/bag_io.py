@@ -138,6 +138,8 @@ def _topic_messages(path, name, msgtype):
     with Reader(path) as reader:
         connections = [c for c in reader.connections if c.topic.rsplit('/', 1)[-1] == name
                        and (msgtype is None or c.msgtype == msgtype)]
+        if not connections:
+            return  # rosbags reads every topic when given no connections
         for connection, _, data in reader.messages(connections=connections):
             yield connection, data
 
@@ -154,6 +156,14 @@ def last_message(path, name, typestore=None, msgtype=None):
     if last is None:
         return None
     return (typestore or build_typestore()).deserialize_cdr(last[1], last[0].msgtype)
+
+
+def final_cloud(path):
+    """(points, normals, stamps, sensor ids) of the bag's last contact_cloud (see cloud_from_msg); None when it
+    has none. Only that topic is decoded, as a standard type, so bags of older custom interfaces still read."""
+    from tactex_common.conversions import cloud_from_msg
+    msg = last_message(path, 'contact_cloud', get_typestore(Stores.ROS2_JAZZY), 'sensor_msgs/msg/PointCloud2')
+    return None if msg is None else cloud_from_msg(msg)
 
 
 def first_message(path, name, typestore=None, msgtype=None):

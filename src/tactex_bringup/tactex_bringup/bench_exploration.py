@@ -22,8 +22,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from tactex_bringup import evaluation
-from tactex_bringup.bag_io import exploration_start, last_message
-from tactex_common.conversions import cloud_from_msg
+from tactex_bringup.bag_io import exploration_start, final_cloud
 from tactex_sim.objects import resolve_object
 
 STRATEGIES = ('dpf+refine', 'dpf', 'random')
@@ -43,7 +42,7 @@ def density_cv(points):
 
 def final_point_set(bag):
     """(points, stamps relative to the first step) of the bag's last contact_cloud."""
-    points, _, stamps, _ = cloud_from_msg(last_message(bag, 'contact_cloud'))
+    points, _, stamps, _ = final_cloud(bag)
     return points, stamps - exploration_start(bag)
 
 

@@ -63,25 +63,18 @@ def register(subparsers):
 # ---- shared -------------------------------------------------------------------------------------------------
 def final_point_set(bag):
     """(points, normals) of the last contact_cloud message of ``bag``; InputError when there is none."""
-    from rosbags.typesys import Stores, get_typestore
-
-    from tactex_bringup.bag_io import last_message
-    from tactex_common.conversions import cloud_from_msg
+    from tactex_bringup.bag_io import final_cloud
 
     path = Path(bag)
     if not (path / 'metadata.yaml').is_file():
         raise InputError(f'not a bag directory: {bag}')
     try:
-        # Only the cloud topic is decoded (a standard type), so bags of older custom interfaces still read.
-        msg = last_message(path, 'contact_cloud', get_typestore(Stores.ROS2_JAZZY), 'sensor_msgs/msg/PointCloud2')
-        if msg is None:
-            raise InputError(f'bag {bag} holds no contact_cloud message')
-        points, normals, _, _ = cloud_from_msg(msg)
-    except InputError:
-        raise
+        cloud = final_cloud(path)
     except Exception as error:  # rosbags raises many kinds for a damaged bag  # noqa: BLE001
         raise InputError(f'cannot read bag {bag}: {error}') from None
-    return points, normals
+    if cloud is None:
+        raise InputError(f'bag {bag} holds no contact_cloud message')
+    return cloud[0], cloud[1]
 
 
 def _affordance_records(response):

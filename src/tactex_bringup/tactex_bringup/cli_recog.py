@@ -10,7 +10,6 @@ from pathlib import Path
 import numpy as np
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
-CLOUD_TOPIC_SUFFIX = '/contact_cloud'
 
 
 class BagError(ValueError):
@@ -21,21 +20,19 @@ def last_cloud(bag):
     """(points N×3, outward normals N×3, stamps N) of the last ``*/contact_cloud`` message of ``bag``."""
     from rosbags.rosbag2.errors import ReaderError
 
-    from tactex_bringup.bag_io import last_message
-    from tactex_common.conversions import cloud_from_msg
+    from tactex_bringup.bag_io import final_cloud
 
     if not Path(bag).is_dir():
         raise BagError(f'bag not found: {bag}')
     try:
-        cloud = last_message(bag, CLOUD_TOPIC_SUFFIX.lstrip('/'))
+        cloud = final_cloud(bag)
     except ReaderError as error:
         raise BagError(f'bag {bag} is not readable: {error}') from None
-    if cloud is None:
-        raise BagError(f'bag {bag} has no contact_cloud message')
-    try:
-        points, normals, stamps, _ = cloud_from_msg(cloud)
     except ValueError as error:
         raise BagError(f'bag {bag}: bad contact_cloud: {error}') from None
+    if cloud is None:
+        raise BagError(f'bag {bag} has no contact_cloud message')
+    points, normals, stamps, _ = cloud
     return points, normals, stamps
 
 

@@ -6,8 +6,12 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from tactex_bringup.bag_io import (BagWriter, build_typestore, read_messages_mcap, read_messages_rosbags,
+from rclpy.serialization import serialize_message
+from std_msgs.msg import Header
+
+from tactex_bringup.bag_io import (BagWriter, build_typestore, final_cloud, read_messages_mcap, read_messages_rosbags,
                                    topic_counts, topic_selected)
+from tactex_common.conversions import cloud_to_msg
 
 STRING = 'std_msgs/msg/String'
 CONTACTS = 'tactex_interfaces/msg/TactileContactArray'
@@ -54,6 +58,21 @@ def test_both_readers_read_everything_back(bag, typestore):
         assert list(last.sensor) == ['link_0', 'link_1']
         assert last.position[5] == 1.0 and last.force[1] == 0.5 * (N - 1)
         assert last.header.stamp.nanosec == (N - 1) * 1_000_000
+
+
+def test_the_final_cloud_is_the_last_contact_cloud_and_none_without_one(bag, tmp_path, typestore):
+    assert final_cloud(bag) is None
+    path = tmp_path / 'clouds'
+    with BagWriter(path, typestore) as writer:
+        assert writer.add_topic('/t/contact_cloud', 'sensor_msgs/msg/PointCloud2')
+        for count in (1, 3):
+            points = np.arange(3 * count, dtype=float).reshape(count, 3)
+            msg = cloud_to_msg(points, np.tile([0.0, 0.0, 1.0], (count, 1)), np.full(count, 0.5), np.arange(count),
+                               Header(frame_id='world'))
+            writer.write('/t/contact_cloud', count, serialize_message(msg))
+    points, normals, stamps, sensor_ids = final_cloud(path)
+    np.testing.assert_array_equal(points, np.arange(9.0).reshape(3, 3))
+    assert normals[:, 2].tolist() == [1.0] * 3 and stamps.tolist() == [0.5] * 3 and sensor_ids.tolist() == [0, 1, 2]
 
 
 def test_mcap_holds_full_custom_definitions_and_zstd_chunks(bag):
