@@ -163,7 +163,7 @@ class DynamicPotentialField:
                 # Per coordinate with the sources along the inner axis (see squared_distances); the cumulative
                 # sum adds the sources' terms in their order, as the einsum it replaced did: the same figures.
                 dx, dy, dz = _offsets(positions.T, np.ascontiguousarray(sources.T))
-                r2 = (dx * dx + dz * dz) + dy * dy + c.softening ** 2
+                r2 = _sum_of_squares(dx, dy, dz) + c.softening ** 2
                 weight = 1.0 / (r2 * np.sqrt(r2))
                 grad -= charge * np.stack([np.cumsum(weight * d, axis=1)[:, -1] for d in (dx, dy, dz)], axis=1)
         return grad
@@ -232,15 +232,14 @@ def _offsets(rows, columns):
     return [rows[axis][:, None] - columns[axis] for axis in range(3)]
 
 
+def _sum_of_squares(dx, dy, dz):
+    """dx² + dy² + dz² elementwise, summed x + z, then + y: the order of numpy's einsum (squared_distances)."""
+    return (dx * dx + dz * dz) + dy * dy
+
+
 def _squared_distances(rows, columns):
     """a×b squared distances between the points of coordinate rows ``rows`` (3×a) and ``columns`` (3×b)."""
-    dx, dy, dz = _offsets(rows, columns)
-    dx *= dx
-    dz *= dz
-    dy *= dy
-    dx += dz
-    dx += dy
-    return dx
+    return _sum_of_squares(*_offsets(rows, columns))
 
 
 def min_squared_distance(points, probes):
