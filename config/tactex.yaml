@@ -52,10 +52,11 @@
     explored_radius: 0.010    # receiver dpf+refine 60 s, seeds 1-6, coverage@5mm mean: 0.40 at 0.015,
                               # 0.47 at 0.010, 0.46 at 0.008
     repulsive_spacing: 0.004
-    default_strategy: dpf
+    default_strategy: dpf+refine
     feedback_every: 5
     status_every: 5
     markers_every: 25
+    max_grid_sources: 200000  # goals whose estimate needs more grid sources are refused
     world_frame: world
 
 /**/vmc:

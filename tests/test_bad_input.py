@@ -92,7 +92,8 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
                seed=st.integers(0, 2**32 - 1), values=st.lists(anything, min_size=10, max_size=10))
         def send(budget, strategy, seed, values):
             goal = Explore.Goal(sim_time_budget=budget, strategy=strategy, seed=seed)
-            p, q, s = goal.object_pose_estimate.position, goal.object_pose_estimate.orientation, goal.object_size_estimate
+            pose = goal.object_pose_estimate
+            p, q, s = pose.position, pose.orientation, goal.object_size_estimate
             p.x, p.y, p.z, q.x, q.y, q.z, q.w, s.x, s.y, s.z = values
             handle = wait(executor, client.send_goal_async(goal), f'the goal {goal}')
             assert handle.accepted
@@ -245,11 +246,12 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
                     JointState(name=['no_such_joint'], position=[0.0], velocity=[0.0])):
             joints.publish(bad)
         targets.publish(RcpTargetArray(targets=[RcpTarget(name='nowhere')]))  # before any state: dropped
-        # an unknown sensor and a NaN force (dropped alone), then arrays that do not fit (the whole step dropped)
-        raw.publish(RawContactArray(sensor_id=[999, 0], sensor=['x', 'x'], sensor_position=[0.0] * 6,
-                                    sensor_orientation=[0.0, 0.0, 0.0, 1.0] * 2, position_on_sensor=[0.0] * 6,
-                                    position_on_object=[0.0] * 6, normal_on_object=[0.0, 0.0, 1.0] * 2,
-                                    normal_force=[1.0, math.nan]))
+        # an unknown sensor, a NaN force and a zero orientation quaternion (each dropped alone), then arrays that
+        # do not fit (the whole step dropped)
+        raw.publish(RawContactArray(sensor_id=[999, 0, 1], sensor=['x', 'x', 'x'], sensor_position=[0.0] * 9,
+                                    sensor_orientation=[0.0, 0.0, 0.0, 1.0] * 2 + [0.0] * 4,
+                                    position_on_sensor=[0.0] * 9, position_on_object=[0.0] * 9,
+                                    normal_on_object=[0.0, 0.0, 1.0] * 3, normal_force=[1.0, math.nan, 5.0]))
         short = RawContactArray(sensor_id=[0], sensor=['x'], normal_force=[5.0])
         short.header.stamp.nanosec = 40_000_000
         raw.publish(short)

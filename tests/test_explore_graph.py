@@ -129,3 +129,24 @@ def test_receiver_acceptance_and_determinism(tmp_path, run_tactex):
         clouds.append(cloud_from_msg(final_cloud(read_messages_rosbags(tmp_path / f'bag{attempt}'))))
     for first, second in zip(*clouds):
         np.testing.assert_array_equal(first, second)
+
+
+def test_a_goal_the_field_refuses_stops_the_cli_with_the_reason(tmp_path, run_tactex):
+    # a 3 m box: its estimate exceeds the field's 2 m limit on object_size_estimate
+    result = run_tactex('explore', '--object', 'box', '--size', '3', '--sim-time', '1', '--bag', str(tmp_path / 'bag'),
+                        '--no-progress', timeout=120)
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert 'refused the Explore goal' in result.stderr and 'object_size_estimate' in result.stderr
+    assert (tmp_path / 'bag' / 'metadata.yaml').is_file()  # the bag is still finalised
+
+
+def test_an_exploration_ends_on_its_coverage_target_as_a_success(tmp_path, run_tactex):
+    params = tmp_path / 'params.yaml'
+    params.write_text('/**/field:\n  ros__parameters:\n    coverage_target: 0.05\n')
+    result = run_tactex('explore', '--object', 'box', '--sim-time', '30', '--seed', '3', '--params-file', str(params),
+                        '--summary', str(tmp_path / 'summary.json'), '--bag', str(tmp_path / 'bag'), '--no-progress',
+                        timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    assert summary['termination'] == 'coverage_target' and summary['sim_time_s'] < 30.0
+    assert summary['coverage_estimate'] >= 0.05

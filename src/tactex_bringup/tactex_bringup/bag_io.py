@@ -4,6 +4,7 @@ Bags are written with ``rosbags`` so that every topic carries a full ``ros2msg``
 project's own interfaces, and can be read back by ``rosbags``, ``mcap_ros2`` and Foxglove alike.
 """
 
+import json
 import os
 import sys
 from pathlib import Path
@@ -164,6 +165,30 @@ def final_cloud(path):
     from tactex_common.conversions import cloud_from_msg
     msg = last_message(path, 'contact_cloud', get_typestore(Stores.ROS2_JAZZY), 'sensor_msgs/msg/PointCloud2')
     return None if msg is None else cloud_from_msg(msg)
+
+
+# The summary keys that place the true object: a run's scene, for metrics, reports and the grasp lift test.
+SCENE_KEYS = ('object', 'object_mesh', 'object_scale', 'object_pose')
+
+
+def read_summary(bag, required=()):
+    """The run summary (summary.json) of an exploration bag as a dict.
+
+    Raises ValueError naming the file when it is missing, not a JSON object, or lacks one of ``required``.
+    """
+    path = Path(bag) / 'summary.json'
+    try:
+        summary = json.loads(path.read_text(encoding='utf-8'))
+    except FileNotFoundError:
+        raise ValueError(f'bag {bag} has no summary.json') from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f'{path}: not a run summary ({error})') from None
+    if not isinstance(summary, dict):
+        raise ValueError(f'{path}: not a run summary (a JSON object)')
+    missing = [key for key in required if key not in summary]
+    if missing:
+        raise ValueError(f'{path} lacks {", ".join(missing)}')
+    return summary
 
 
 def first_message(path, name, typestore=None, msgtype=None):

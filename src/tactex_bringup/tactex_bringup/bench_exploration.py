@@ -23,7 +23,6 @@ from scipy.spatial import cKDTree
 
 from tactex_bringup import evaluation
 from tactex_bringup.bag_io import exploration_start, final_cloud
-from tactex_sim.objects import resolve_object
 
 STRATEGIES = ('dpf+refine', 'dpf', 'random')
 OBJECTS = ('receiver', 'box', 'cylinder', 'sphere', 'duck')
@@ -46,26 +45,32 @@ def final_point_set(bag):
     return points, stamps - exploration_start(bag)
 
 
+def object_label(object_name):
+    """The name a run summary gives the object: a built-in's name, a mesh file's stem."""
+    return Path(object_name).stem
+
+
 def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag='', skin=True):
     """One exploration (node parameters from ``params_file``, default config; the plain hand unless ``skin``);
     returns its summary dict (or an error entry)."""
-    bag = runs_dir / f'{object_name}-{strategy}-seed{seed}{tag}'
+    run_name = f'{object_label(object_name)}-{strategy}-seed{seed}{tag}'
+    bag = runs_dir / run_name
     shutil.rmtree(bag, ignore_errors=True)
-    summary_path = runs_dir / f'{object_name}-{strategy}-seed{seed}{tag}.json'
+    summary_path = runs_dir / f'{run_name}.json'
     command = [sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', object_name, '--strategy',
                strategy, '--seed', str(seed), '--sim-time', str(sim_time), '--bag', str(bag), '--summary',
                str(summary_path), '--no-progress'] + (['--params-file', str(params_file)] if params_file else []) \
         + ([] if skin else ['--no-skin'])
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
-        return {'object': object_name, 'strategy': strategy, 'seed': seed, 'error': result.stderr.strip()[-500:]}
+        return {'object': object_label(object_name), 'strategy': strategy, 'seed': seed,
+                'error': result.stderr.strip()[-500:]}
     return json.loads(summary_path.read_text())
 
 
-def analyse(summary, sim_time, times, v_max):
+def analyse(summary, times, v_max):
     """Add the benchmark metrics of one run to its summary."""
-    scene = resolve_object(summary['object'])
-    mesh = scene.world_mesh()
+    mesh = evaluation.scene_from_summary(summary).world_mesh()
     samples = evaluation.surface_samples(mesh)
     points, stamps = final_point_set(summary['bag'])
     curve = evaluation.coverage_curve(points, stamps, samples, 0.005, times)
@@ -118,9 +123,11 @@ def aggregate(runs, strategies, objects):
     for obj in objects:
         refine, base, rand = (table.get(f'{obj}/{s}') for s in ('dpf+refine', 'dpf', 'random'))
         if refine and rand and rand['coverage_5mm_at_60s']:
-            ratios[f'{obj}: coverage@60s dpf+refine / random'] = refine['coverage_5mm_at_60s'] / rand['coverage_5mm_at_60s']
+            ratios[f'{obj}: coverage@60s dpf+refine / random'] = (refine['coverage_5mm_at_60s']
+                                                                  / rand['coverage_5mm_at_60s'])
         if refine and base and base['coverage_5mm_at_60s']:
-            ratios[f'{obj}: coverage@60s dpf+refine / dpf'] = refine['coverage_5mm_at_60s'] / base['coverage_5mm_at_60s']
+            ratios[f'{obj}: coverage@60s dpf+refine / dpf'] = (refine['coverage_5mm_at_60s']
+                                                               / base['coverage_5mm_at_60s'])
         if refine and base and base['density_cv']:
             ratios[f'{obj}: density CV dpf+refine / dpf'] = refine['density_cv'] / base['density_cv']
     return table, ratios
@@ -148,7 +155,8 @@ def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant='')
                      f"{fmt(row['coverage_5mm_at_60s'])} | {fmt(row['density_cv'])} | "
                      f"{fmt(row['small_reconfigurations'], 0)} / {fmt(row['large_reconfigurations'], 0)} | "
                      f"{fmt(row['real_time_factor'], 2)} | {fmt(row['contacts'], 0)} | {fmt(row['t_min_s'], 1)} | "
-                     f"{'not reached' if row['t_95_s'] is None else fmt(row['t_95_s'], 1)} | {fmt(row['efficiency'])} |")
+                     f"{'not reached' if row['t_95_s'] is None else fmt(row['t_95_s'], 1)} | "
+                     f"{fmt(row['efficiency'])} |")
     lines += ['', '## Ratios', ''] + [f'- {k}: {v:.3f}' for k, v in ratios.items()]
     obj, seed, factors, cpu = solo
 
@@ -214,7 +222,7 @@ def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_fi
     factors, cpu = {}, {}
     for label in ('strict', 'pipelined'):
         params = _params(params_file)
-        params['/**/sim']['ros__parameters']['pipelined'] = label == 'pipelined'
+        params.setdefault('/**/sim', {}).setdefault('ros__parameters', {})['pipelined'] = label == 'pipelined'
         run_params = runs_dir / f'{label}-lockstep.yaml'
         run_params.write_text(yaml.safe_dump(params))
         summary = run_one(object_name, 'dpf+refine', seed, sim_time, runs_dir, run_params, tag=f'-solo-{label}',
@@ -242,12 +250,13 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
                 log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: FAILED {summary['error']}")
                 runs.append(summary)
                 continue
-            runs.append(analyse(summary, sim_time, times, v_max))
+            runs.append(analyse(summary, times, v_max))
             log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: coverage@5mm "
                 f"{summary['coverage_5mm']:.3f}, RTF {summary['real_time_factor']}")
-    table, ratios = aggregate(runs, strategies, objects)
+    labels = [object_label(o) for o in objects]
+    table, ratios = aggregate(runs, strategies, labels)
     solo, solo_cpu = solo_real_time_factors(runs_dir, objects[0], seeds[0], params_file=params_file, skin=skin)
-    log(f'{objects[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}, CPU ms per control step {solo_cpu}')
+    log(f'{labels[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}, CPU ms per control step {solo_cpu}')
     if solo['pipelined'] and solo['strict']:
         ratios['real-time factor alone, pipelined / strict lockstep'] = solo['pipelined'] / solo['strict']
     (out_dir / 'exploration.json').write_text(json.dumps(
@@ -256,6 +265,6 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
          'medians': table, 'ratios': ratios, 'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu},
         indent=1))
     write_markdown(out_dir / 'exploration.md', table, ratios, sim_time, seeds, jobs,
-                   (objects[0], seeds[0], solo, solo_cpu), variant=_variant(params_file, skin))
-    plot(out_dir, runs, table, strategies, objects, times)
+                   (labels[0], seeds[0], solo, solo_cpu), variant=_variant(params_file, skin))
+    plot(out_dir, runs, table, strategies, labels, times)
     return table, ratios

@@ -1,7 +1,6 @@
 """The ``tactex`` command line."""
 
 import argparse
-import math
 from pathlib import Path
 import signal
 import sys
@@ -9,6 +8,8 @@ import sys
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
+
+from tactex_bringup import arguments
 
 EXIT_USAGE = 2
 
@@ -21,20 +22,6 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(EXIT_USAGE)
 
 
-def _positive(text):
-    value = float(text)
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
-    return value
-
-
-def _seed(text):
-    value = int(text)
-    if not 0 <= value < 2**31:
-        raise argparse.ArgumentTypeError(f'must be in [0, 2^31), got {text}')
-    return value
-
-
 def build_parser():
     """The argument parser of every sub-command."""
     parser = _Parser(prog='tactex', description='Tactile exploration with dynamic potential fields (ROS 2).')
@@ -42,9 +29,9 @@ def build_parser():
     explore = commands.add_parser('explore', help='explore an object by touch and record a bag')
     explore.add_argument('--object', default='receiver',
                          help='receiver, box, cylinder, sphere, duck, or a path to an .obj/.stl (metres)')
-    explore.add_argument('--size', type=_positive, help='rescale so the largest extent is SIZE metres')
-    explore.add_argument('--sim-time', type=_positive, default=60.0, help='simulated exploration time [s]')
-    explore.add_argument('--seed', type=_seed, default=1)
+    explore.add_argument('--size', type=arguments.positive, help='rescale so the largest extent is SIZE metres')
+    explore.add_argument('--sim-time', type=arguments.positive, default=60.0, help='simulated exploration time [s]')
+    explore.add_argument('--seed', type=arguments.seed, default=1)
     explore.add_argument('--strategy', default='dpf+refine', choices=('dpf', 'dpf+refine', 'random'),
                          help='exploration strategy (default dpf+refine)')
     explore.add_argument('--viewpoints', type=int, choices=range(1, 5), default=4, metavar='{1..4}',
@@ -52,16 +39,17 @@ def build_parser():
                               'cycle through (default 4; 1: always back to the start, as in the paper)')
     explore.add_argument('--skin', action=argparse.BooleanOptionalAction, default=True,
                          help='the hand with tactile skins on its phalanges and palm (default); --no-skin: the '
-                              'sensors of the fingertips and the palm pad only, as in the paper')
+                              "paper's plain hand, sensors on the fingertips, phalanx pads and the palm pad only")
     explore.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
     explore.add_argument('--summary', help='also write the summary JSON here')
     explore.add_argument('--realtime', action='store_true', help='pace the simulation to the wall clock')
-    explore.add_argument('--namespace', default='/tactex', help='ROS namespace of the graph')
+    explore.add_argument('--namespace', type=arguments.namespace, default='/tactex',
+                         help='ROS namespace of the graph')
     explore.add_argument('--params-file', help='node parameters (default config/tactex.yaml)')
     explore.add_argument('--discovery', choices=('localhost', 'subnet'), default='localhost',
                          help='DDS discovery range (default: this host only)')
     explore.add_argument('--report', metavar='DIR', help='also write exploration.png (scene, point set, coverage)')
-    explore.add_argument('--foxglove', nargs='?', type=int, const=8765, default=0, metavar='PORT',
+    explore.add_argument('--foxglove', nargs='?', type=arguments.port, const=8765, default=0, metavar='PORT',
                          help='serve the run live on a Foxglove WebSocket (default port 8765)')
     explore.add_argument('--no-progress', action='store_true', help='do not draw the progress bar')
     explore.set_defaults(handler=_explore)
@@ -72,8 +60,8 @@ def build_parser():
     exploration.add_argument('--strategies', nargs='+', default=['dpf+refine', 'dpf', 'random'],
                              choices=('dpf+refine', 'dpf', 'random'))
     exploration.add_argument('--objects', nargs='+', default=['receiver', 'box', 'cylinder', 'sphere', 'duck'])
-    exploration.add_argument('--seeds', nargs='+', type=_seed, default=[1, 2, 3])
-    exploration.add_argument('--sim-time', type=_positive, default=180.0)
+    exploration.add_argument('--seeds', nargs='+', type=arguments.seed, default=[1, 2, 3])
+    exploration.add_argument('--sim-time', type=arguments.positive, default=180.0)
     exploration.add_argument('--jobs', type=int, default=2, help='explorations run at once')
     exploration.add_argument('--out', default='bench/results')
     exploration.add_argument('--params-file', help='node parameters of every run (default config/tactex.yaml)')
@@ -117,6 +105,10 @@ def _explore(args, console):
     from tactex_bringup.orchestrator import ExploreOptions, run_exploration
     from tactex_common.conversions import cloud_from_msg
 
+    if args.summary:
+        arguments.require_writable_path(args.summary, '--summary')
+    if args.foxglove:
+        arguments.require_free_port(args.foxglove, '--foxglove')
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
                              bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
                              viewpoints=args.viewpoints, skin=args.skin, namespace=args.namespace,
@@ -165,9 +157,13 @@ def main(argv=None):
     from tactex_sim.objects import ObjectError
     try:
         return args.handler(args, console)
-    except (ObjectError, FileNotFoundError, FileExistsError, ValueError) as error:
+    except (ObjectError, ValueError) as error:
         print(f'tactex: error: {error}', file=sys.stderr)
         return EXIT_USAGE
+    except OSError as error:  # a path given that cannot be read or written, or a system failure
+        print(f'tactex: error: {error.filename}: {error.strerror}' if error.filename else f'tactex: error: {error}',
+              file=sys.stderr)
+        return EXIT_USAGE if error.filename or isinstance(error, (FileNotFoundError, FileExistsError)) else 1
     except GraphError as error:
         print(f'tactex: error: {error}', file=sys.stderr)
         return 1

@@ -14,6 +14,8 @@ import time
 import numpy as np
 from rich.table import Table
 
+from tactex_bringup import arguments
+
 EXIT_USAGE = 2
 EXIT_FAILURE = 1
 SERVICE = 'get_grasp_affordances'
@@ -23,31 +25,24 @@ class InputError(ValueError):
     """A command-line input is unusable; the message names it."""
 
 
-def _positive_int(text):
-    import argparse
-    value = int(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f'must be a positive integer, got {text}')
-    return value
-
-
 def register(subparsers):
     """Add the ``grasps`` and ``grasp-test`` sub-commands."""
     grasps = subparsers.add_parser('grasps', help='grasp affordances of a bag\'s final point set')
     grasps.add_argument('bag', help='bag directory of an exploration')
-    grasps.add_argument('--top', type=_positive_int, default=5, help='show this many affordances')
+    grasps.add_argument('--top', type=arguments.positive_int, default=5, help='show this many affordances')
     grasps.add_argument('--report', help='write grasps.png into this directory')
     grasps.add_argument('--json', help='write the ranked list (score, filters, grasp points) to this file')
     grasps.add_argument('--live', action='store_true',
                         help='call the grasp service of a running graph instead of starting a node')
-    grasps.add_argument('--namespace', default='/tactex', help='namespace of the grasp node')
+    grasps.add_argument('--namespace', type=arguments.namespace, default='/tactex',
+                        help='namespace of the grasp node')
     grasps.add_argument('--timeout', type=float, default=60.0, help='seconds to wait for the service')
     grasps.set_defaults(handler=grasps_command)
     test = subparsers.add_parser('grasp-test', help='lift-test the best affordances of a bag in simulation')
     test.add_argument('bag', help='bag directory of an exploration')
-    test.add_argument('--trials', type=_positive_int, default=5,
+    test.add_argument('--trials', type=arguments.positive_int, default=5,
                       help='trials: the explored pose, then small seeded pose perturbations')
-    test.add_argument('--seed', type=int, default=0, help='seed of the pose perturbations')
+    test.add_argument('--seed', type=arguments.seed, default=0, help='seed of the pose perturbations')
     test.add_argument('--friction', type=float, default=1.0, help='friction coefficient of object and hand')
     test.add_argument('--mass', type=float, default=0.15, help='object mass [kg]')
     test.add_argument('--torsional-friction', type=float, default=0.003,
@@ -207,15 +202,13 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
     Returns the JSON-ready result: trials, top1_success_rate, top3_success_rate (a trial succeeds within the
     top 3 when one of the three best lifts), and per-trial outcomes.
     """
+    from tactex_bringup.bag_io import SCENE_KEYS, read_summary
     from tactex_grasp.affordances import plan_grasps
     from tactex_grasp.execution import TrialConfig, run_trial
     from tactex_grasp.hand_model import PinchModel, default_parameters
     from tactex_sim.hand_description import default_urdf_path
 
-    summary_path = Path(bag) / 'summary.json'
-    if not summary_path.is_file():
-        raise InputError(f'bag {bag} has no summary.json (object mesh and pose)')
-    summary = json.loads(summary_path.read_text())
+    summary = read_summary(bag, SCENE_KEYS)
     points, normals = final_point_set(bag)
     urdf = str(default_urdf_path())
     pinch, params = planner or (None, None)
@@ -260,7 +253,7 @@ def grasp_test_command(args, console):
         report = lift_test(args.bag, args.trials, args.seed, TrialConfig(
             object_mass=args.mass, friction=args.friction, torsional_friction=args.torsional_friction,
             hold_unrestable=not args.no_fixture))
-    except InputError as error:
+    except ValueError as error:  # an unusable bag or summary (InputError among them)
         console.print(f'tactex grasp-test: {error}', style='red', highlight=False)
         return EXIT_USAGE
     table = Table(title=f'grasp test: {args.bag}')

@@ -137,9 +137,13 @@ def recognize_handler(args, console):
 
 def analyze_handler(args, console):
     """Write ``analysis.png`` (superquadric over the contacts; the Poisson surface) and ``analysis.json``."""
+    from tactex_bringup.bag_io import SCENE_KEYS, read_summary
+
     try:
         model, points, _ = _model(args.bag)
-    except BagError as error:
+        # a recorded `tactex explore` run (its summary places the object) also gets the scene and coverage curve
+        explored = (Path(args.bag) / 'summary.json').is_file() and set(SCENE_KEYS) <= set(read_summary(args.bag))
+    except ValueError as error:  # BagError among them
         return _fail(console, str(error))
     report = Path(args.report)
     try:
@@ -159,9 +163,7 @@ def analyze_handler(args, console):
     console.print(f'{report / "analysis.png"}: superquadric a={np.round(np.array(sq.sizes) * 1e3, 1)} mm '
                   f'eps={np.round(sq.epsilons, 2)}, Poisson {len(model.mesh.faces)} faces',
                   markup=False, highlight=False)
-    summary_path = Path(args.bag) / 'summary.json'
-    if summary_path.is_file() and 'object_mesh' in json.loads(summary_path.read_text()):
-        # a recorded `tactex explore` run: also the scene and the coverage curve
+    if explored:
         from tactex_bringup.report import exploration_report
         console.print(f'{exploration_report(args.bag, report)}: scene, oriented point set, coverage curve',
                       markup=False, highlight=False)

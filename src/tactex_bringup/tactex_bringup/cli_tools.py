@@ -1,4 +1,5 @@
-"""``tactex bag repair DIR`` and ``tactex replay BAG``: sub-commands added to the ``tactex`` parser by :func:`register`."""
+"""``tactex bag repair DIR`` and ``tactex replay BAG``: sub-commands added to the ``tactex`` parser by
+:func:`register`."""
 
 import argparse
 import math

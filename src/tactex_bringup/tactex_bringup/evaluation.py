@@ -1,6 +1,6 @@
 """Evaluation metrics of an explored contact point set against the object surface.
 
-This is the only module that reads ground-truth meshes. Surface coverage is the
+The metrics that read ground-truth meshes (README, Summary JSON). Surface coverage is the
 fraction of area-uniform surface samples that lie closer than a radius to some
 contact point; accuracy is the mean distance of the contact points to the surface.
 """

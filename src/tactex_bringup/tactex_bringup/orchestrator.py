@@ -67,7 +67,7 @@ class ExploreOptions:
     realtime: bool = False
     strategy: str = 'dpf+refine'
     viewpoints: int = 4        # start configurations around the object a large reconfiguration cycles through
-    skin: bool = True          # tactile skins on the phalanges and palm (False: tip and palm pads only)
+    skin: bool = True          # tactile skins on the phalanges and palm (False: the plain hand's tip and pad sensors)
     namespace: str = '/tactex'
     params_file: str | None = None
     discovery_range: str = 'LOCALHOST'
@@ -317,6 +317,8 @@ class Run:
         node_cpu = {process.name: after - cpu_before[process.name] for process in self.processes
                     if (after := process.cpu_time()) is not None and cpu_before[process.name] is not None}
         result = result_future.result().result
+        if not result.termination:  # ended before its first step: the field found the goal unusable
+            raise GraphError(f'the field refused the Explore goal: {result.message}')
         deadline = time.monotonic() + 10.0
         while not self.monitor.cloud_complete() and time.monotonic() < deadline:
             self.spin(0.05)
@@ -354,7 +356,8 @@ def summarize(run, result, wall_time, node_cpu):
         'object': scene.name, 'strategy': options.strategy, 'seed': options.seed,
         'sim_time_s': round(float(result.sim_time), 6), 'wall_time_s': round(wall_time, 3),
         'real_time_factor': round(float(result.sim_time) / wall_time, 3) if wall_time > 0 else None,
-        'termination': result.termination, 'steps': int(result.steps), 'contacts': int(len(points)),
+        'termination': result.termination, 'message': result.message, 'steps': int(result.steps),
+        'contacts': int(len(points)),
         'cpu_ms_per_step': {name: round(1e3 * cpu / max(int(result.steps), 1), 3) for name, cpu in node_cpu.items()},
         'contact_readings': int(result.contact_readings),
         'attractive_sources_left': int(result.attractive_sources_left),

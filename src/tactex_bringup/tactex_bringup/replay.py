@@ -124,9 +124,12 @@ def read_bag(path):
         raise ReplayError(f'{path}: {error}') from None
 
     def messages():
-        with Reader(path) as reader:
-            for connection, log_time, data in reader.messages():
-                yield connection.topic, log_time, bytes(data)
+        try:
+            with Reader(path) as reader:
+                for connection, log_time, data in reader.messages():
+                    yield connection.topic, log_time, bytes(data)
+        except Exception as error:  # rosbags raises many kinds for damaged chunks  # noqa: BLE001
+            raise ReplayError(f'{path}: cannot read its messages ({error})') from None
     return types, messages
 
 

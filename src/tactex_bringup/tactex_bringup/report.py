@@ -1,13 +1,12 @@
 """Figures of a recorded exploration, like the paper's Fig. 2: the hand on the object beside the oriented
 point set, and the coverage curve. Offline: reads only the bag (and, for the coverage metric, the mesh)."""
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from tactex_bringup import evaluation
-from tactex_bringup.bag_io import exploration_start, last_message
+from tactex_bringup.bag_io import SCENE_KEYS, exploration_start, last_message, read_summary
 from tactex_common.conversions import cloud_from_msg
 from tactex_common.stdio import quiet_c_output
 from tactex_sim.hand_description import default_urdf_path
@@ -57,7 +56,7 @@ def exploration_report(bag, out_dir, normal_length=0.006):
     import matplotlib.pyplot as plt
 
     bag, out_dir = Path(bag), Path(out_dir)
-    summary = json.loads((bag / 'summary.json').read_text())
+    summary = read_summary(bag, SCENE_KEYS)
     cloud, joints, start = _last_messages(bag)
     points, normals, stamps, _ = cloud_from_msg(cloud)
     stamps = stamps - start

@@ -1,5 +1,6 @@
 """The exploration benchmark's plumbing (no explorations run here)."""
 
+from pathlib import Path
 import subprocess
 
 import yaml
@@ -24,6 +25,10 @@ def test_a_variant_benchmark_passes_its_parameters_and_hand_to_every_run(tmp_pat
     assert command[command.index('--params-file') + 1] == str(params) and '--no-skin' in command
     bench_exploration.run_one('receiver', 'dpf', 3, 1.0, tmp_path)
     assert '--no-skin' not in commands[1] and '--params-file' not in commands[1]
+    # a mesh file's runs land in the runs directory under the mesh's name, the name its summary will give it
+    entry = bench_exploration.run_one('/data/meshes/mybox.obj', 'dpf', 3, 1.0, tmp_path)
+    bag = Path(commands[2][commands[2].index('--bag') + 1])
+    assert bag == tmp_path / 'mybox-dpf-seed3' and entry['object'] == 'mybox'
 
 
 def test_the_markdown_names_the_variant(tmp_path):

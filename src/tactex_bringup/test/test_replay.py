@@ -2,6 +2,7 @@
 
 import argparse
 import os
+import shutil
 import subprocess
 import sys
 import threading
@@ -117,7 +118,8 @@ def short_bag(tmp_path_factory):
             writer.write('/tactex/joint_states', ns, bytes(store.serialize_cdr(t['sensor_msgs/msg/JointState'](
                 header=header, name=['j'], position=np.array([float(k)]), velocity=np.zeros(0), effort=np.zeros(0)),
                 'sensor_msgs/msg/JointState')))
-            writer.write('/tactex/contacts', ns, bytes(store.serialize_cdr(t['tactex_interfaces/msg/TactileContactArray'](
+            contacts = t['tactex_interfaces/msg/TactileContactArray']
+            writer.write('/tactex/contacts', ns, bytes(store.serialize_cdr(contacts(
                 header=header, sensor=[], sensor_id=np.zeros(0, dtype=np.uint16), in_contact=np.zeros(0, dtype=bool),
                 position=np.zeros(0), normal=np.zeros(0), force=np.zeros(0)),
                 'tactex_interfaces/msg/TactileContactArray')))
@@ -168,8 +170,15 @@ def test_replay_republishes_in_order_with_its_own_clock(short_bag, listener):
 
 
 def test_replay_errors_are_one_line_naming_the_input(short_bag, tmp_path):
+    damaged = tmp_path / 'damaged'  # intact metadata, records overwritten
+    shutil.copytree(short_bag, damaged)
+    mcap = next(damaged.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 10:len(data) // 2] = b'\x8a' * (len(data) // 2 - len(data) // 10)
+    mcap.write_bytes(bytes(data))
     for argv, name in ((['replay', str(tmp_path / 'none')], str(tmp_path / 'none')),
-                       (['replay', str(short_bag), '--topics', 'missing'], 'missing')):
+                       (['replay', str(short_bag), '--topics', 'missing'], 'missing'),
+                       (['replay', str(damaged), '--rate', '0'], str(damaged))):
         result = run_cli(*argv)
         assert result.returncode == 2
         lines = result.stderr.strip().splitlines()

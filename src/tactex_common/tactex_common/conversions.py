@@ -2,7 +2,7 @@
 
 The oriented point set travels as ``sensor_msgs/PointCloud2`` with the fields
 x, y, z, normal_x, normal_y, normal_z (float32), stamp (float64, sim time of the reading [s]) and
-sensor_id (uint32, index of the sensor link in the hand description).
+sensor_id (uint32, index of the sensor in the hand description: the sensor links, then the skins).
 """
 
 import array

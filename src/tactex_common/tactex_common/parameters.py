@@ -6,13 +6,13 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
 
-def declare(node, name, default, description, *, minimum=None, maximum=None, read_only=True):
-    """Declare ``name`` with a descriptor and return its value; raise ValueError when it is out of range.
+def declare(node, name, default, description, *, minimum=None, maximum=None):
+    """Declare ``name`` read-only with a descriptor and return its value; raise ValueError when it is out of range.
 
     ``minimum``/``maximum`` bound numbers and, for arrays, every element; the bounds also go into the
     descriptor so tools can show them.
     """
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    descriptor = ParameterDescriptor(description=description, read_only=True)
     if minimum is not None and maximum is not None and isinstance(default, (int, float)) \
             and not isinstance(default, bool):
         if isinstance(default, float):

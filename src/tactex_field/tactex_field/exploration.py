@@ -19,13 +19,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from tactex_field.potential_field import (DynamicPotentialField, ObjectEstimate, SourceGrid, min_squared_distance,
-                                          tangential)
+from tactex_field.potential_field import DynamicPotentialField, SourceGrid, min_squared_distance, tangential
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
 from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_points, hull_triangles,
                                      largest_face_centres, surface_triangles)
 
 STRATEGIES = ('dpf', 'dpf+refine', 'random')
+# The ways an exploration ends by itself (Exploration.termination); any other end is a failure or a cancel.
+TERMINATIONS = ('time_budget', 'no_attractive_sources', 'coverage_target')
 
 
 @dataclass(frozen=True)
@@ -132,7 +133,7 @@ class Exploration:
         return 0 if self.start_ns is None else stamp_ns - self.start_ns
 
     def termination(self, stamp_ns):
-        """'time_budget', 'no_attractive_sources', 'coverage_target' or '' (keep exploring)."""
+        """One of TERMINATIONS, or '' (keep exploring)."""
         if self.start_ns is not None and self.elapsed_ns(stamp_ns) >= self.budget_ns:
             return 'time_budget'
         if len(self.field.attractive) == 0:

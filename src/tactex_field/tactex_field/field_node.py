@@ -19,7 +19,7 @@ from tactex_common.conversions import (ns_from_time, point, structured_cloud, ta
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
-from tactex_field.exploration import STRATEGIES, Exploration, ExplorationConfig, validate_goal
+from tactex_field.exploration import STRATEGIES, TERMINATIONS, Exploration, ExplorationConfig, validate_goal
 from tactex_field.potential_field import FieldConfig, ObjectEstimate, SourceGrid
 from tactex_field.reconfiguration import ReconfigurationConfig
 from tactex_field.refinement import REFINE_METHODS
@@ -44,7 +44,8 @@ FIELD_DESCRIPTIONS = {
 EXPLORATION_DESCRIPTIONS = {
     'reconfiguration': 'Run the reconfiguration observer (dpf, dpf+refine).',
     'refinement': 'Add sources at the largest faces of the periodic triangulation (dpf+refine).',
-    'isolated_contacts': 'Surround isolated contacts with eight attractive charges (dpf+refine).',
+    'isolated_contacts': 'Put attractive charges at the corners of a cube about each isolated contact, those in '
+                         'front of the touched surface (dpf+refine; the paper: all eight).',
     'viewpoints': 'Large reconfigurations move on to the next viewpoint (the vmc node\'s start configurations), '
                   'also when the exploration stalls (dpf+refine).',
     'viewpoint_radius_scale': 'Each viewpoint change scales explored_radius and deletion_radius by this.',
@@ -137,6 +138,9 @@ class FieldNode(Node):
                                      '(the final FINISHED status is always sent).', minimum=1, maximum=100000)
         self._markers_every = declare(self, 'markers_every', 25, 'Control steps between field_sources and '
                                       'field_markers.', minimum=1, maximum=100000)
+        self._max_grid_sources = declare(self, 'max_grid_sources', 200_000, 'Goals whose estimate needs more grid '
+                                         'sources are refused (memory and time of each step).',
+                                         minimum=1, maximum=10_000_000)
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
 
         self._states = {}
@@ -276,8 +280,9 @@ class FieldNode(Node):
         # counted with the box grown by growth_limit on every face, the most grid_growth can add
         grown = self._exploration.growth_limit if self._exploration.grid_growth else 0.0
         cells = np.prod(SourceGrid.counts(size, self._config.grid_spacing, self._config.grid_margin + grown))
-        return '' if cells <= 200_000 else (f'the estimate needs up to {int(cells)} grid sources (limit 200000); '
-                                            'raise grid_spacing')
+        return '' if cells <= self._max_grid_sources else (
+            f'the estimate needs up to {int(cells)} grid sources (max_grid_sources {self._max_grid_sources}); '
+            'raise grid_spacing')
 
     def _finish(self, reason, stamp_ns, message=''):
         run, goal_handle = self._run, self._goal
@@ -285,7 +290,7 @@ class FieldNode(Node):
         self._publish_status(ExplorationStatus.FINISHED, header)
         self._publish_markers(header)
         result = Explore.Result(
-            success=reason in ('time_budget', 'no_attractive_sources'), message=message or reason,
+            success=reason in TERMINATIONS, message=message or reason,
             termination=reason, sim_time=run.elapsed_ns(stamp_ns) / 1e9, steps=run.steps,
             contact_readings=run.contact_readings, attractive_sources_left=len(run.field.attractive),
             repulsive_sources=len(run.field.repulsive), small_reconfigurations=len(run.observer.small_times),

@@ -29,7 +29,7 @@ class FieldConfig:
     gain: float = 6e-5                  # k_v [m^3/s per unit charge]
     max_speed: float = 0.35             # tuned with the skinned hand (config/tactex.yaml)
     attractive_charge: float = 1.0
-    repulsive_charge: float = 0.25      # with the skinned hand (README, Exploration benchmark); plain hand 0.5
+    repulsive_charge: float = 0.25      # with the skinned hand (README, Design choices: Tactile skins); plain 0.5
     softening: float = 0.005
     deletion_radius: float = 0.015
     explored_radius: float = 0.010      # receiver dpf+refine 60 s, seeds 1-6: coverage@5mm mean 0.40 at 0.015
@@ -48,7 +48,8 @@ class ObjectEstimate:
         """A copy with Gaussian noise: position [m], rotation angle about a random axis [rad], relative size."""
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
-        rotation = Rotation.from_rotvec(axis * rng.normal(0.0, orientation_noise)) * Rotation.from_quat(self.orientation)
+        rotation = (Rotation.from_rotvec(axis * rng.normal(0.0, orientation_noise))
+                    * Rotation.from_quat(self.orientation))
         size = self.size * np.clip(1.0 + rng.normal(0.0, size_noise, 3), 0.5, 1.5)
         return ObjectEstimate(self.center + rng.normal(0.0, position_noise, 3), rotation.as_quat(), size)
 

@@ -37,10 +37,6 @@ class Face:
     polygon: Polygon            # boundary in (u, v) plane coordinates about ``centre``
     area: float                 # polygon area [m^2]
 
-    def to_plane(self, points):
-        """(u, v) coordinates of ``points`` (N×3) projected into this face's plane."""
-        return (np.asarray(points, dtype=float) - self.centre) @ self.basis.T
-
     def from_plane(self, uv):
         """3D points of plane coordinates ``uv`` (N×2)."""
         return self.centre + np.asarray(uv, dtype=float) @ self.basis

@@ -1,1 +1,1 @@
-"""Superquadric fitting, surface reconstruction and recognition from tactile point sets. Capability arrives with its issue; see README."""
+"""Superquadric fitting, surface reconstruction and recognition from tactile point sets (see README)."""

@@ -1,8 +1,9 @@
 """Benchmarks of the recognition core: superquadric fits, Poisson reconstruction, recognition.
 
 Run ``python -m tactex_recog.bench --parts explore,superquadric,poisson,synthetic,real`` from the repository
-root (AMENT_PREFIX_PATH set). Writes ``bench/results/recognition*.json``, a markdown table and PNG plots. Ground-truth meshes are used
-here only to make test objects and to score results, never by the recognition code itself.
+root (AMENT_PREFIX_PATH set). Writes ``bench/results/recognition*.json``, a markdown table and PNG plots.
+Ground-truth meshes are used here only to make test objects and to score results, never by the recognition code
+itself.
 """
 
 import json
@@ -252,7 +253,8 @@ def bench_recognition_synthetic(counts=(30, 60, 100, 200, 300), learn_count=300,
             for _ in range(trials):
                 correct += database.recognize(
                     tactile_model(*mesh_samples(posed(mesh, rng), count, rng)).descriptor).label == name
-        rows.append({'contacts': count, 'queries': trials * len(objects), 'accuracy': correct / (trials * len(objects))})
+        queries = trials * len(objects)
+        rows.append({'contacts': count, 'queries': queries, 'accuracy': correct / queries})
     return rows
 
 
@@ -291,7 +293,8 @@ def write_report(results, directory):
              f"machine load during the run: {results['load_average']} (2 shared cores).", '']
     if 'superquadric' in results:
         lines += ['## Superquadric fit (synthetic half views, 0.5 mm noise)', '',
-                  '| points | outliers | mean radial error [mm] | median [mm] | whole surface [mm] | CPU ms/fit | wall ms/fit |',
+                  '| points | outliers | mean radial error [mm] | median [mm] | whole surface [mm] | CPU ms/fit '
+                  '| wall ms/fit |',
                   '|---|---|---|---|---|---|---|']
         lines += [f"| {r['points']} | {r['outliers']:.0%} | {r['mean_radial_error_mm']:.2f} | "
                   f"{r['median_radial_error_mm']:.2f} | {r['whole_surface_radial_error_mm']:.2f} | "

@@ -33,6 +33,8 @@ class RecognitionNode(Node):
         self._poisson = PoissonConfig(
             depth=declare(self, 'poisson_depth', 6, 'Octree depth of the Poisson reconstruction.',
                           minimum=3, maximum=10),
+            scale=declare(self, 'poisson_scale', 1.3, "Poisson's reconstruction cube over the points' bounding "
+                          'box (ratio).', minimum=1.0, maximum=3.0),
             density_quantile=declare(self, 'density_quantile', 0.02,
                                      'Fraction of lowest-density Poisson vertices removed.',
                                      minimum=0.0, maximum=0.49),
@@ -44,7 +46,9 @@ class RecognitionNode(Node):
             prior_gap=declare(self, 'prior_gap', 0.008, 'Prior samples only this far from any contact [m].',
                               minimum=0.001, maximum=0.1),
             prior_hull_margin=declare(self, 'prior_hull_margin', 0.2, "Prior samples at most this times the "
-                                      "contacts' extent outside their convex hull.", minimum=0.0, maximum=1.0))
+                                      "contacts' extent outside their convex hull.", minimum=0.0, maximum=1.0),
+            prior_samples=declare(self, 'prior_samples', 3000, 'Superquadric surface samples the prior is chosen '
+                                  'from.', minimum=100, maximum=100000))
         self._seed = declare(self, 'seed', 0, 'Seed of the superquadric search.', minimum=0, maximum=2**31 - 1)
         database_path = declare(self, 'database_path', '', 'Model database JSON (tactex recog learn); '
                                 '"" = none, Recognize then fails.')

@@ -71,6 +71,8 @@ def check_oriented_points(points, normals, minimum):
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     if np.any(length < 1e-9):
         raise ValueError('normals contain zero vectors')
+    if not np.ptp(points, axis=0).max() > 0.0:  # open3d's Poisson crashes the process on a single place
+        raise ValueError('points are all identical')
     return points, normals / length
 
 

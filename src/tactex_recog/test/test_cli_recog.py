@@ -26,8 +26,9 @@ def _write_bag(path, label, seed, count=300):
     data = np.zeros(count, dtype=CLOUD_DTYPE)
     data['x'], data['y'], data['z'] = points.T
     data['normal_x'], data['normal_y'], data['normal_z'] = mesh.face_normals[faces].T
+    datatypes = {'<f4': 7, '<f8': 8, '<u4': 6}  # PointField FLOAT32, FLOAT64, UINT32
     fields = [types['sensor_msgs/msg/PointField'](name=name, offset=CLOUD_DTYPE.fields[name][1],
-                                                  datatype={'<f4': 7, '<f8': 8, '<u4': 6}[CLOUD_DTYPE.fields[name][0].str],
+                                                  datatype=datatypes[CLOUD_DTYPE.fields[name][0].str],
                                                   count=1) for name in CLOUD_DTYPE.names]
     with BagWriter(path, typestore) as writer:
         writer.add_topic('/tactex/contact_cloud', CLOUD)

@@ -68,3 +68,6 @@ def test_poisson_rejects_bad_input(rng, synthetic):
         poisson_surface(points, normals, PoissonConfig(density_quantile=float('nan')))
     with pytest.raises(ValueError, match='prior_gap'):
         poisson_surface(points, normals, PoissonConfig(prior_gap=0.0))
+    # One place repeated (open3d's Poisson would kill the process on it, not raise).
+    with pytest.raises(ValueError, match='identical'):
+        poisson_surface(np.zeros((60, 3)), normals[:60])

@@ -123,8 +123,8 @@ class HandDimensions:
     # A tactile skin on every phalanx and the palm (module docstring; README, Hand). The hand envelops a small
     # object: on the receiver the palm touches it 61 % of the time, the phalanx bodies 30-50 %, the 15 sensor
     # links 5-37 %. Receiver, dpf+refine, 180 s, seeds 1-10: coverage@5mm mean 0.766 with skins, 0.718 without;
-    # but the baselines gain more (seeds 1-3 medians: dpf+refine +0.08, dpf +0.14, random +0.10), so the default
-    # hand senses with its tips and pads only, as the paper's.
+    # but the baselines gain more (seeds 1-3 medians: dpf+refine +0.08, dpf +0.14, random +0.10). Both hands are
+    # generated (tactex_hand.urdf, tactex_hand_skin.urdf); runs take the skinned one unless told --no-skin.
     tactile_skin: bool = False
     # Masses.
     arm_link_mass: float = 0.5

@@ -28,7 +28,8 @@ class SimNode(Node):
     """Owns the HandSimulation and its lockstep clock."""
 
     def __init__(self):
-        super().__init__('sim', start_parameter_services=False, parameter_overrides=[Parameter('use_sim_time', value=False)])
+        super().__init__('sim', start_parameter_services=False,
+                         parameter_overrides=[Parameter('use_sim_time', value=False)])
         urdf_path = declare(self, 'urdf_path', '', 'Hand URDF file.')
         object_mesh = declare(self, 'object_mesh', '', 'Object mesh file (OBJ/STL) of the static object.')
         object_scale = declare(self, 'object_scale', 1.0, 'Uniform scale applied to the object mesh.',
@@ -40,7 +41,8 @@ class SimNode(Node):
         home_positions = declare(self, 'home_joint_positions', [0.0], 'Start positions of home_joint_names [rad or m].')
         defaults = PhysicsConfig()
         time_step = declare(self, 'time_step', defaults.time_step, 'Physics time step [s].', minimum=1e-4, maximum=0.02)
-        substeps = declare(self, 'substeps', defaults.substeps, 'Physics steps per control step.', minimum=1, maximum=100)
+        substeps = declare(self, 'substeps', defaults.substeps, 'Physics steps per control step.',
+                           minimum=1, maximum=100)
         solver_iterations = declare(self, 'solver_iterations', defaults.solver_iterations,
                                     'Constraint solver iterations per physics step.', minimum=1, maximum=1000)
         gravity = declare(self, 'gravity', -9.81, 'World z gravity [m/s^2].', minimum=-20.0, maximum=20.0)
@@ -72,8 +74,10 @@ class SimNode(Node):
             raise ValueError("parameters 'home_joint_names' and 'home_joint_positions' differ in length")
         if len(object_position) != 3 or len(object_orientation) != 4 or \
                 not np.isclose(np.linalg.norm(object_orientation), 1.0, atol=1e-3):
-            raise ValueError("parameters 'object_position' (3) / 'object_orientation' (unit quaternion, 4) are malformed")
-        config = PhysicsConfig(time_step=time_step, substeps=substeps, gravity=gravity, solver_iterations=solver_iterations,
+            raise ValueError("parameters 'object_position' (3) / 'object_orientation' (unit quaternion, 4) are "
+                             'malformed')
+        config = PhysicsConfig(time_step=time_step, substeps=substeps, gravity=gravity,
+                               solver_iterations=solver_iterations,
                                sensor_friction=hand_friction, object_friction=object_friction,
                                object_collision=object_collision, collision_faces=collision_faces)
         self._sim = HandSimulation(urdf_path, object_mesh, object_scale, object_position, object_orientation,
@@ -81,7 +85,6 @@ class SimNode(Node):
         self._joint_index = {name: i for i, name in enumerate(self._sim.joint_names)}
         self._control_period_ns = round(time_step * 1e9) * substeps
         self._step = 0
-        self._velocities = np.zeros(len(self._sim.joint_names))
 
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', LOCKSTEP)
         self._joint_pub = self.create_publisher(JointState, 'joint_states', LOCKSTEP)
@@ -94,7 +97,8 @@ class SimNode(Node):
         self._lockstep = Lockstep(self._sim, pipelined)
         self._lockstep.begin(self._publish_state)
         self.get_logger().info(f'simulating {len(self._sim.joint_names)} joints, {len(self._sim.sensor_links)} '
-                               f'sensors, control period {self._control_period_ns / 1e9:.3f} s; waiting for step 0 commands')
+                               f'sensors, control period {self._control_period_ns / 1e9:.3f} s; '
+                               'waiting for step 0 commands')
 
     def _stamp(self):
         return time_from_ns(self._step * self._control_period_ns)

@@ -14,6 +14,10 @@ from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import ExplorationStatus, RawContactArray, TactileContactArray
 from tactex_sim.sensor_model import POINT_FILTERS, OrientedPointSet, read_sensors, sensors_from_urdf
 
+# A sensor orientation further than this from a unit quaternion is malformed (PyBullet's are unit to 1e-15);
+# a zero one has no rotation at all.
+QUATERNION_TOLERANCE = 1e-3
+
 
 class TactileNode(Node):
     """Turns simulator contacts into sensor readings and the de-duplicated oriented point set."""
@@ -70,7 +74,8 @@ class TactileNode(Node):
             self.get_logger().warn(f'dropping the contacts of a malformed raw_contacts: {error}',
                                    throttle_duration_sec=2.0)
             sensor_ids, arrays = raw_contacts_from_msg(RawContactArray())
-        valid = np.all(np.isfinite(np.hstack(list(arrays.values()))), axis=1) & (sensor_ids < len(self._sensors))
+        valid = (np.all(np.isfinite(np.hstack(list(arrays.values()))), axis=1) & (sensor_ids < len(self._sensors))
+                 & (np.abs(np.linalg.norm(arrays['sensor_orientation'], axis=1) - 1.0) < QUATERNION_TOLERANCE))
         for sensor_id in sensor_ids[~valid]:
             self.get_logger().warn(f'dropping a malformed raw contact of sensor {sensor_id}', throttle_duration_sec=2.0)
         contacts = [{'sensor_id': int(sensor_ids[i]), 'position_on_sensor': arrays['position_on_sensor'][i],

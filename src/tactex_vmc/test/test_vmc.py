@@ -14,7 +14,8 @@ def test_redundant_joints_realise_the_target_without_overshoot():
 def test_lever_arm_does_not_change_the_realised_speed():
     for lever in (0.02, 0.2):
         jacobians = np.array([[[0.0], [lever], [0.0]]])  # revolute joint, RCP at distance `lever`
-        qdot = joint_velocities(jacobians, [[0, 0.05, 0]], np.zeros(1), -np.ones(1) * 3, np.ones(1) * 3, np.ones(1) * 100)
+        qdot = joint_velocities(jacobians, [[0, 0.05, 0]], np.zeros(1), -np.ones(1) * 3, np.ones(1) * 3,
+                                np.ones(1) * 100)
         np.testing.assert_allclose(jacobians[0] @ qdot, [0, 0.05, 0])
 
 

@@ -1,0 +1,73 @@
+"""Argument types of the ``tactex`` command line: each refuses a bad value with a message argparse prefixes
+with the option's name (exit 2)."""
+
+import argparse
+import math
+
+
+def positive(text):
+    """A finite number > 0."""
+    value = float(text)
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
+    return value
+
+
+def positive_int(text):
+    """An integer > 0."""
+    value = int(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f'must be a positive integer, got {text}')
+    return value
+
+
+def seed(text):
+    """A seed in [0, 2^31)."""
+    value = int(text)
+    if not 0 <= value < 2**31:
+        raise argparse.ArgumentTypeError(f'must be in [0, 2^31), got {text}')
+    return value
+
+
+def port(text):
+    """A TCP port number in [1, 65535]."""
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f'must be a TCP port in [1, 65535], got {text}')
+    return value
+
+
+def namespace(text):
+    """A valid ROS namespace, made absolute ('tactex' -> '/tactex'): the nodes' remapping needs it so."""
+    from rclpy.exceptions import InvalidNamespaceException  # here: rclpy takes a while to import
+    from rclpy.validate_namespace import validate_namespace
+    absolute = text if text.startswith('/') else f'/{text}'
+    try:
+        validate_namespace(absolute)
+    except InvalidNamespaceException as error:  # its message's first line says why; the rest draws a caret
+        reason = str(error).splitlines()[0].removeprefix('Invalid namespace: ').rstrip(':')
+        raise argparse.ArgumentTypeError(f"'{text}' is not a ROS namespace: {reason}") from None
+    return absolute
+
+
+def require_free_port(number, option):
+    """Raise ValueError naming ``option`` when this host's TCP port ``number`` is taken (checked before the graph
+    starts, so that a port in use costs one line, not a run)."""
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(('127.0.0.1', number))
+        except OSError as error:
+            raise ValueError(f'{option} {number}: {error.strerror}') from None
+
+
+def require_writable_path(path, option):
+    """Raise ValueError naming ``option`` when ``path`` cannot become a file: a directory, or in a directory that
+    does not exist (checked before a run, which would otherwise fail only at its end)."""
+    from pathlib import Path
+    target = Path(path)
+    if target.is_dir():
+        raise ValueError(f'{option} {path}: is a directory')
+    if not target.parent.is_dir():
+        raise ValueError(f'{option} {path}: no directory {target.parent}')
