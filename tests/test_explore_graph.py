@@ -76,6 +76,14 @@ def test_bag_reads_back_with_rosbags_and_mcap(short_run):
     assert summary['contacts'] > 0 and np.any(charges > 0) and np.any(charges < 0)
 
 
+def test_the_recorded_commands_replay_the_run_exactly(short_run):
+    from tactex_bringup.physics_replay import replay_physics
+    out, summary = short_run
+    replay = replay_physics(out / 'bag')  # from the parameter files the bag keeps in logs/
+    assert replay['steps'] == summary['steps'] and replay['max_state_error'] == 0.0
+    assert replay['physics_ms_per_step'] > 0 and replay['real_time_factor'] > 0
+
+
 def test_missing_object_file_is_one_line_and_exit_2(run_tactex):
     result = run_tactex('explore', '--object', '/nonexistent.obj', '--no-progress', timeout=60)
     assert result.returncode == 2

@@ -139,10 +139,10 @@ def _variant(params_file, skin):
     return ', '.join(parts)
 
 
-def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant=''):
+def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant='', physics=None):
     """The result table as markdown; ``solo`` = (object, seed, {'pipelined': RTF, 'strict': RTF}, {'pipelined':
     {node: CPU ms per control step}, 'strict': ...}) of the runs alone on the machine; ``variant`` names what
-    differs from the default configuration."""
+    differs from the default configuration; ``physics`` the pipelined run's physics_replay result."""
     lines = [f'# Exploration benchmark ({sim_time:g} s sim, seeds {", ".join(map(str, seeds))}; medians)', '',
              *([f'Variant: {variant}.', ''] if variant else []),
              f'RTF: real-time factor with {jobs} explorations at once on {os.cpu_count()} cores.', '',
@@ -168,6 +168,10 @@ def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant='')
               f"{cpu_line('strict')}",
               f"- pipelined lockstep (pipelined: true, the default): {factors['pipelined']}; CPU ms per control "
               f"step: {cpu_line('pipelined')}"]
+    if physics:
+        lines.append(f"- the physics alone (the pipelined run's commands replayed in a bare simulator, max joint "
+                     f"state error {physics['max_state_error']:g}): {physics['physics_ms_per_step']:.2f} ms per "
+                     f"control step, real-time factor {physics['real_time_factor']:.2f}")
     Path(path).write_text('\n'.join(lines) + '\n')
 
 
@@ -232,6 +236,15 @@ def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_fi
     return factors, cpu
 
 
+def physics_baseline(bag):
+    """physics_replay.replay_physics of a solo run's bag, or None when that run failed."""
+    from tactex_bringup.physics_replay import replay_physics
+    try:
+        return replay_physics(bag)
+    except (OSError, ValueError):  # no bag, or one without its parameter files
+        return None
+
+
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
                   jobs=2, log=print, params_file=None, skin=True):
     """Run the whole benchmark and write its results; returns (table, ratios). ``params_file`` replaces the
@@ -259,12 +272,17 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
     log(f'{labels[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}, CPU ms per control step {solo_cpu}')
     if solo['pipelined'] and solo['strict']:
         ratios['real-time factor alone, pipelined / strict lockstep'] = solo['pipelined'] / solo['strict']
+    physics = physics_baseline(runs_dir / f'{labels[0]}-dpf+refine-seed{seeds[0]}-solo-pipelined')
+    log(f'the same run, physics alone: {physics}')
+    if physics and solo['pipelined']:
+        ratios['real-time factor alone, pipelined / physics alone'] = solo['pipelined'] / physics['real_time_factor']
     (out_dir / 'exploration.json').write_text(json.dumps(
         {'sim_time_s': sim_time, 'seeds': list(seeds), 'jobs': jobs, 'params_file': params_file and str(params_file),
          'skin': skin, 'times_s': times.tolist(), 'runs': runs,
-         'medians': table, 'ratios': ratios, 'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu},
+         'medians': table, 'ratios': ratios, 'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu,
+         'solo_physics': physics},
         indent=1))
     write_markdown(out_dir / 'exploration.md', table, ratios, sim_time, seeds, jobs,
-                   (labels[0], seeds[0], solo, solo_cpu), variant=_variant(params_file, skin))
+                   (labels[0], seeds[0], solo, solo_cpu), variant=_variant(params_file, skin), physics=physics)
     plot(out_dir, runs, table, strategies, labels, times)
     return table, ratios

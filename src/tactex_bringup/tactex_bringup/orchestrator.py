@@ -252,6 +252,8 @@ class Run:
         except ValueError as error:
             raise ValueError(f'{self.params_file}: orchestrator {error}') from None
         self.estimate = object_estimate(self.scene, self.options.seed, *self.monitor.estimate_noise)
+        # Both parameter files go into the bag's logs: with them a bag says how its run was configured.
+        shutil.copyfile(self.params_file, self.workdir / 'params.yaml')
         run_params = self.workdir / 'run_params.yaml'
         run_params.write_text(yaml.safe_dump(_run_parameters(self.options, self.scene, self.bag_path.resolve(),
                                                              self.estimate)))

@@ -35,10 +35,13 @@ def test_the_markdown_names_the_variant(tmp_path):
     solo = ('receiver', 1, {'strict': 2.0, 'pipelined': 3.0}, {'strict': {'sim': 6.0, 'field': 4.25}, 'pipelined': {}})
     bench_exploration.write_markdown(tmp_path / 'a.md', {}, {}, 180.0, [1], 2, solo,
                                      variant=bench_exploration._variant('v.yaml', False))
-    bench_exploration.write_markdown(tmp_path / 'b.md', {}, {}, 180.0, [1], 2, solo)
+    bench_exploration.write_markdown(tmp_path / 'b.md', {}, {}, 180.0, [1], 2, solo, physics={
+        'steps': 1500, 'physics_ms_per_step': 5.0, 'real_time_factor': 8.0, 'max_state_error': 0.0})
     assert 'Variant: parameters v.yaml, the hand without skins.' in (tmp_path / 'a.md').read_text()
     assert 'Variant' not in (tmp_path / 'b.md').read_text()
     assert 'CPU ms per control step: sim 6.0, field 4.2' in (tmp_path / 'b.md').read_text()  # heaviest first
+    assert '5.00 ms per control step, real-time factor 8.00' in (tmp_path / 'b.md').read_text()
+    assert 'physics alone' not in (tmp_path / 'a.md').read_text()
 
 
 def test_a_missing_or_foreign_parameter_file_is_refused_before_any_run(tmp_path, capsys):
