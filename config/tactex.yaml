@@ -7,6 +7,8 @@
     estimate_position_noise: 0.01     # [m], std. dev. per axis
     estimate_orientation_noise: 0.05  # [rad], rotation about a random axis
     estimate_size_noise: 0.1          # relative, per axis
+    start_side_clearance: 0.015       # [m] the start posture's palm plane outside the estimated box side
+    start_wrist_height: 0.22          # [m] its wrist above the box top: the relaxed fingertips 3 cm above
 
 /**/sim:
   ros__parameters:

@@ -62,12 +62,14 @@ def require_free_port(number, option):
             raise ValueError(f'{option} {number}: {error.strerror}') from None
 
 
-def require_writable_path(path, option):
-    """Raise ValueError naming ``option`` when ``path`` cannot become a file: a directory, or in a directory that
-    does not exist (checked before a run, which would otherwise fail only at its end)."""
+def prepare_output_file(path, option):
+    """Create the directory of the output file ``path`` now, so that a path that cannot become a file fails before
+    a run, not at its end (ValueError naming ``option``)."""
     from pathlib import Path
     target = Path(path)
     if target.is_dir():
         raise ValueError(f'{option} {path}: is a directory')
-    if not target.parent.is_dir():
-        raise ValueError(f'{option} {path}: no directory {target.parent}')
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise ValueError(f'{option} {path}: {error.strerror} ({error.filename})') from None

@@ -106,7 +106,7 @@ def _explore(args, console):
     from tactex_common.conversions import cloud_from_msg
 
     if args.summary:
-        arguments.require_writable_path(args.summary, '--summary')
+        arguments.prepare_output_file(args.summary, '--summary')
     if args.foxglove:
         arguments.require_free_port(args.foxglove, '--foxglove')
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,

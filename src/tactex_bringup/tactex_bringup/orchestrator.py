@@ -98,19 +98,27 @@ def default_bag_path(object_name, seed):
     return base / f'{object_name}-seed{seed}-{stamp}'
 
 
-def start_configuration(center, extents, yaw=0.0):
+@dataclass(frozen=True)
+class StartPlacement:
+    """Where the start posture puts the wrist against the estimated box (the orchestrator's parameters)."""
+
+    side_clearance: float = 0.015  # palm plane outside the box side it faces [m]
+    wrist_height: float = 0.22     # wrist above the box top [m]: the relaxed fingertips hang 3 cm above it
+
+
+def start_configuration(center, extents, yaw=0.0, placement=StartPlacement()):
     """Start posture: the relaxed hand posture with the wrist above the side of the estimated box.
 
-    At zero wrist angles the fingers point down (−z) and the palm faces +x; the wrist is placed so the
-    fingertips hang 3 cm above the box top and the palm plane lies 1.5 cm outside the box side it faces.
-    ``yaw`` [rad] turns the hand about the vertical: the palm then faces (cos yaw, sin yaw) from the side
-    opposite that direction.
+    At zero wrist angles the fingers point down (−z) and the palm faces +x; the wrist is placed ``placement``
+    above the box top and outside the box side the palm faces. ``yaw`` [rad] turns the hand about the
+    vertical: the palm then faces (cos yaw, sin yaw) from the side opposite that direction.
     """
     facing = np.array([np.cos(yaw), np.sin(yaw)])
     side = abs(facing[0]) * extents[0] / 2.0 + abs(facing[1]) * extents[1] / 2.0  # the box's support distance
     positions = dict(HOME_POSITIONS)
-    positions['arm_x'], positions['arm_y'] = (float(v) for v in np.asarray(center[:2]) - (side + 0.015) * facing)
-    positions['arm_z'] = float(center[2] + extents[2] / 2.0 + 0.22)
+    positions['arm_x'], positions['arm_y'] = (
+        float(v) for v in np.asarray(center[:2]) - (side + placement.side_clearance) * facing)
+    positions['arm_z'] = float(center[2] + extents[2] / 2.0 + placement.wrist_height)
     positions['wrist_yaw'] = float(yaw)
     return positions
 
@@ -120,12 +128,13 @@ def start_configuration(center, extents, yaw=0.0):
 VIEWPOINT_YAWS = (0.0, 3.05, np.pi / 2.0, -np.pi / 2.0)
 
 
-def viewpoint_parameters(center, extents, count):
+def viewpoint_parameters(center, extents, count, placement=StartPlacement()):
     """vmc parameters of viewpoints 1 .. count-1 (viewpoint 0 is the start configuration)."""
     if not 1 <= count <= len(VIEWPOINT_YAWS):
         raise ValueError(f'viewpoints must be between 1 and {len(VIEWPOINT_YAWS)}, got {count}')
     names = ['arm_x', 'arm_y', 'arm_z', 'wrist_yaw']
-    positions = [start_configuration(center, extents, yaw)[n] for yaw in VIEWPOINT_YAWS[1:count] for n in names]
+    positions = [start_configuration(center, extents, yaw, placement)[n] for yaw in VIEWPOINT_YAWS[1:count]
+                 for n in names]
     return {'viewpoint_joint_names': names if positions else [''], 'viewpoint_joint_positions': positions or [0.0]}
 
 
@@ -141,10 +150,10 @@ def object_estimate(scene, seed, position_noise, orientation_noise, size_noise):
                                                                       orientation_noise, size_noise)
 
 
-def _run_parameters(options, scene, bag_path, estimate):
+def _run_parameters(options, scene, bag_path, estimate, placement):
     urdf = default_urdf_path(options.skin)
     center, extents = estimate.center, estimate.size
-    start = start_configuration(center, extents)
+    start = start_configuration(center, extents, placement=placement)
     params = {
         'sim': {'urdf_path': urdf, 'object_mesh': str(scene.mesh_path), 'object_scale': float(scene.scale),
                 'object_position': [float(v) for v in scene.position],
@@ -153,7 +162,7 @@ def _run_parameters(options, scene, bag_path, estimate):
                 'realtime': bool(options.realtime)},
         'tactile': {'urdf_path': urdf, 'seed': int(options.seed)},
         'field': {},
-        'vmc': {'urdf_path': urdf, **viewpoint_parameters(center, extents, options.viewpoints)},
+        'vmc': {'urdf_path': urdf, **viewpoint_parameters(center, extents, options.viewpoints, placement)},
         'recorder': {'bag_path': str(bag_path), 'use_sim_time': True, 'foxglove_port': int(options.foxglove_port)},
     }
     for node, values in options.extra.items():
@@ -173,6 +182,13 @@ class _Monitor:
                     'random axis [rad].', minimum=0.0, maximum=3.2),
             declare(self.node, 'estimate_size_noise', 0.1, 'Std. dev. of its relative size error per axis '
                     '(clipped to +-50 %).', minimum=0.0, maximum=0.5))
+        self.start_placement = StartPlacement(
+            side_clearance=declare(self.node, 'start_side_clearance', StartPlacement.side_clearance,
+                                   'Start posture: the palm plane this far outside the estimated box side [m].',
+                                   minimum=-0.1, maximum=0.5),
+            wrist_height=declare(self.node, 'start_wrist_height', StartPlacement.wrist_height,
+                                 'Start posture: the wrist this far above the estimated box top [m].',
+                                 minimum=0.0, maximum=1.0))
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.client = ActionClient(self.node, Explore, 'explore')
@@ -256,7 +272,7 @@ class Run:
         shutil.copyfile(self.params_file, self.workdir / 'params.yaml')
         run_params = self.workdir / 'run_params.yaml'
         run_params.write_text(yaml.safe_dump(_run_parameters(self.options, self.scene, self.bag_path.resolve(),
-                                                             self.estimate)))
+                                                             self.estimate, self.monitor.start_placement)))
         for name, module in NODES:
             ros_args = ['-r', f'__ns:={self.options.namespace}', '-r', f'__node:={name}',
                         '--params-file', str(self.params_file), '--params-file', str(run_params)]
