@@ -1,5 +1,6 @@
-"""Argument types of the ``tactex`` command line: each refuses a bad value with a message argparse prefixes
-with the option's name (exit 2)."""
+"""Argument types of the ``tactex`` command line, each refusing a bad value with a message argparse prefixes
+with the option's name (exit 2), and checks of arguments a run needs usable before it starts (ValueError
+naming the option: exit 2 too)."""
 
 import argparse
 import math
@@ -62,14 +63,13 @@ def require_free_port(number, option):
             raise ValueError(f'{option} {number}: {error.strerror}') from None
 
 
-def prepare_output_file(path, option):
-    """Create the directory of the output file ``path`` now, so that a path that cannot become a file fails before
-    a run, not at its end (ValueError naming ``option``)."""
+def require_output_file(path, option):
+    """Raise ValueError naming ``option`` when ``path`` cannot become a file: a directory, or below a file.
+    Checked before a run, which would otherwise fail only at its end; missing directories are made then."""
     from pathlib import Path
     target = Path(path)
     if target.is_dir():
         raise ValueError(f'{option} {path}: is a directory')
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise ValueError(f'{option} {path}: {error.strerror} ({error.filename})') from None
+    existing = next(parent for parent in target.absolute().parents if parent.exists())
+    if not existing.is_dir():
+        raise ValueError(f'{option} {path}: {existing} is not a directory')

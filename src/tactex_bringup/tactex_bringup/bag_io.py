@@ -145,6 +145,14 @@ def _topic_messages(path, name, msgtype):
             yield connection, data
 
 
+def topic_messages(path, name, typestore=None, msgtype=None):
+    """Yield the decoded messages of topic ``*/name`` in the bag at ``path``, in log order; only that topic is
+    read. ``msgtype`` optionally restricts the match to one type."""
+    typestore = typestore or build_typestore()
+    for connection, data in _topic_messages(path, name, msgtype):
+        yield typestore.deserialize_cdr(data, connection.msgtype)
+
+
 def last_message(path, name, typestore=None, msgtype=None):
     """The last message of topic ``*/name`` in the bag at ``path``, decoded; None when there is none.
 

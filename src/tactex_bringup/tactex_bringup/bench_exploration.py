@@ -237,12 +237,13 @@ def solo_real_time_factors(runs_dir, object_name, seed, sim_time=60.0, params_fi
 
 
 def physics_baseline(bag):
-    """physics_replay.replay_physics of a solo run's bag, or None when that run failed."""
+    """physics_replay.replay_physics of a solo run's bag, or None when that run left no replayable steps."""
     from tactex_bringup.physics_replay import replay_physics
     try:
-        return replay_physics(bag)
-    except (OSError, ValueError):  # no bag, or one without its parameter files
+        physics = replay_physics(bag)
+    except Exception:  # a failed run's bag may be missing, unfinished or damaged  # noqa: BLE001
         return None
+    return physics if physics['real_time_factor'] else None
 
 
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,

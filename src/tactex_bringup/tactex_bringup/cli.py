@@ -106,7 +106,7 @@ def _explore(args, console):
     from tactex_common.conversions import cloud_from_msg
 
     if args.summary:
-        arguments.prepare_output_file(args.summary, '--summary')
+        arguments.require_output_file(args.summary, '--summary')
     if args.foxglove:
         arguments.require_free_port(args.foxglove, '--foxglove')
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
@@ -160,10 +160,13 @@ def main(argv=None):
     except (ObjectError, ValueError) as error:
         print(f'tactex: error: {error}', file=sys.stderr)
         return EXIT_USAGE
-    except OSError as error:  # a path given that cannot be read or written, or a system failure
+    except (FileNotFoundError, FileExistsError) as error:  # an input path missing, an output path taken
+        print(f'tactex: error: {error}', file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as error:  # a file the run could not read or write (a full disk, permissions): a failed run
         print(f'tactex: error: {error.filename}: {error.strerror}' if error.filename else f'tactex: error: {error}',
               file=sys.stderr)
-        return EXIT_USAGE if error.filename or isinstance(error, (FileNotFoundError, FileExistsError)) else 1
+        return 1
     except GraphError as error:
         print(f'tactex: error: {error}', file=sys.stderr)
         return 1

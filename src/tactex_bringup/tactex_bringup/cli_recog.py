@@ -137,14 +137,21 @@ def recognize_handler(args, console):
 
 def analyze_handler(args, console):
     """Write ``analysis.png`` (superquadric over the contacts; the Poisson surface) and ``analysis.json``."""
-    from tactex_bringup.bag_io import SCENE_KEYS, read_summary
+    from tactex_bringup.bag_io import read_summary
+    from tactex_bringup.report import REPORT_KEYS
 
     try:
         model, points, _ = _model(args.bag)
-        # a recorded `tactex explore` run (its summary places the object) also gets the scene and coverage curve
-        explored = (Path(args.bag) / 'summary.json').is_file() and set(SCENE_KEYS) <= set(read_summary(args.bag))
-    except ValueError as error:  # BagError among them
+    except BagError as error:
         return _fail(console, str(error))
+    # a recorded `tactex explore` run (its summary places the object) also gets the scene and coverage curve
+    explored = (Path(args.bag) / 'summary.json').is_file()
+    if explored:
+        try:
+            read_summary(args.bag, REPORT_KEYS)
+        except ValueError as error:
+            console.print(f'no scene and coverage curve: {error}', markup=False, highlight=False)
+            explored = False
     report = Path(args.report)
     try:
         report.mkdir(parents=True, exist_ok=True)

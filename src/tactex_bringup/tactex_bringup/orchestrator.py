@@ -410,5 +410,6 @@ def run_exploration(options, progress=None):
     text = json.dumps(summary, indent=2)
     (run.bag_path / 'summary.json').write_text(text + '\n')
     if options.summary:
+        Path(options.summary).parent.mkdir(parents=True, exist_ok=True)
         Path(options.summary).write_text(text + '\n')
     return summary

@@ -11,6 +11,9 @@ from tactex_common.conversions import cloud_from_msg
 from tactex_common.stdio import quiet_c_output
 from tactex_sim.hand_description import default_urdf_path
 
+# What the report reads of a run summary: the scene, and the run's length and strategy for the coverage curve.
+REPORT_KEYS = SCENE_KEYS + ('sim_time_s', 'strategy')
+
 with quiet_c_output():   # pybullet prints its build time on import
     import pybullet
     from pybullet_utils.bullet_client import BulletClient
@@ -56,7 +59,7 @@ def exploration_report(bag, out_dir, normal_length=0.006):
     import matplotlib.pyplot as plt
 
     bag, out_dir = Path(bag), Path(out_dir)
-    summary = read_summary(bag, SCENE_KEYS)
+    summary = read_summary(bag, REPORT_KEYS)
     cloud, joints, start = _last_messages(bag)
     points, normals, stamps, _ = cloud_from_msg(cloud)
     stamps = stamps - start

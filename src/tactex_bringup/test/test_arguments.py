@@ -1,0 +1,57 @@
+"""The command line's argument types and pre-run checks refuse bad input with a message naming it."""
+
+import argparse
+import json
+import socket
+
+import pytest
+
+from tactex_bringup import arguments
+from tactex_bringup.bag_io import SCENE_KEYS, read_summary
+
+
+def test_namespaces_are_validated_and_made_absolute():
+    assert arguments.namespace('tactex') == '/tactex' and arguments.namespace('/a/b') == '/a/b'
+    for bad in ('bad ns', '/a//b', '/9x'):
+        with pytest.raises(argparse.ArgumentTypeError, match='is not a ROS namespace'):
+            arguments.namespace(bad)
+
+
+def test_numbers_out_of_range_are_refused():
+    assert arguments.port('8765') == 8765 and arguments.seed('0') == 0 and arguments.positive_int('3') == 3
+    for check, bad in ((arguments.port, '0'), (arguments.port, '70000'), (arguments.seed, '-1'),
+                       (arguments.positive_int, '0'), (arguments.positive, 'nan'), (arguments.positive, '-2')):
+        with pytest.raises(argparse.ArgumentTypeError):
+            check(bad)
+
+
+def test_a_taken_port_is_named_before_a_run():
+    with socket.socket() as server:
+        server.bind(('127.0.0.1', 0))
+        server.listen()
+        port = server.getsockname()[1]
+        with pytest.raises(ValueError, match=f'--foxglove {port}'):
+            arguments.require_free_port(port, '--foxglove')
+
+
+def test_an_output_file_must_be_able_to_exist(tmp_path):
+    arguments.require_output_file(tmp_path / 'new' / 'deeper' / 'summary.json', '--summary')  # made at the end
+    assert not (tmp_path / 'new').exists()  # nothing is created before the run (the bag may be that directory)
+    with pytest.raises(ValueError, match='--summary .*: is a directory'):
+        arguments.require_output_file(tmp_path, '--summary')
+    (tmp_path / 'file').write_text('')
+    with pytest.raises(ValueError, match='is not a directory'):
+        arguments.require_output_file(tmp_path / 'file' / 'summary.json', '--summary')
+
+
+def test_a_run_summary_that_is_missing_broken_or_incomplete_is_named(tmp_path):
+    with pytest.raises(ValueError, match='has no summary.json'):
+        read_summary(tmp_path)
+    path = tmp_path / 'summary.json'
+    for text, message in (('not json', 'not a run summary'), ('[1, 2]', 'not a run summary'),
+                          ('{"object": "box"}', 'lacks object_mesh, object_scale, object_pose')):
+        path.write_text(text)
+        with pytest.raises(ValueError, match=message):
+            read_summary(tmp_path, SCENE_KEYS)
+    path.write_text(json.dumps({key: 1 for key in SCENE_KEYS}))
+    assert set(read_summary(tmp_path, SCENE_KEYS)) == set(SCENE_KEYS)
