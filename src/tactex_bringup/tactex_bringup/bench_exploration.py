@@ -6,11 +6,13 @@ coverage@5mm against sim time, density homogeneity (coefficient of variation of 
 distances), reconfiguration counts, real-time factor, and the efficiency T_min / T_95 with
 T_min = surface area / (5 fingertips × v_max × 2 × 5 mm) the ideal sweep time and T_95 the sim time to 95 %
 coverage@5mm. Then one dpf+refine run alone on the machine, strictly in turn with the graph and pipelined (the
-default), gives the real-time factor the graph reaches unshared.
+default), gives the real-time factor the graph reaches unshared, and the pipelined run's commands replayed through
+a bare simulator the bound the physics alone sets (``run_real_time_benchmark`` does only this part).
 Results: ``exploration.json``, ``exploration.md`` and PNG plots in the output directory.
 """
 
 from concurrent.futures import ThreadPoolExecutor
+import datetime
 import json
 import os
 from pathlib import Path
@@ -158,21 +160,26 @@ def write_markdown(path, table, ratios, sim_time, seeds, jobs, solo, variant='',
                      f"{'not reached' if row['t_95_s'] is None else fmt(row['t_95_s'], 1)} | "
                      f"{fmt(row['efficiency'])} |")
     lines += ['', '## Ratios', ''] + [f'- {k}: {v:.3f}' for k, v in ratios.items()]
-    obj, seed, factors, cpu = solo
+    lines += ['', *solo_lines(*solo, physics)]
+    Path(path).write_text('\n'.join(lines) + '\n')
 
+
+def solo_lines(obj, seed, factors, cpu, physics=None):
+    """Markdown of the solo runs' real-time factors ({'strict', 'pipelined'}), their CPU ms per control step
+    per node, and the physics_replay result of the pipelined one."""
     def cpu_line(label):
         nodes = sorted(cpu.get(label, {}).items(), key=lambda item: -item[1])
         return ', '.join(f'{node} {ms:.1f}' for node, ms in nodes) or '—'
-    lines += ['', f'## Real-time factor of one run alone ({obj}, dpf+refine, seed {seed}, 60 s)', '',
-              f"- strictly in turn (sim parameter pipelined: false): {factors['strict']}; CPU ms per control step: "
-              f"{cpu_line('strict')}",
-              f"- pipelined lockstep (pipelined: true, the default): {factors['pipelined']}; CPU ms per control "
-              f"step: {cpu_line('pipelined')}"]
+    lines = [f'## Real-time factor of one run alone ({obj}, dpf+refine, seed {seed}, 60 s)', '',
+             f"- strictly in turn (sim parameter pipelined: false): {factors['strict']}; CPU ms per control step: "
+             f"{cpu_line('strict')}",
+             f"- pipelined lockstep (pipelined: true, the default): {factors['pipelined']}; CPU ms per control "
+             f"step: {cpu_line('pipelined')}"]
     if physics:
         lines.append(f"- the physics alone (the pipelined run's commands replayed in a bare simulator, max joint "
                      f"state error {physics['max_state_error']:g}): {physics['physics_ms_per_step']:.2f} ms per "
                      f"control step, real-time factor {physics['real_time_factor']:.2f}")
-    Path(path).write_text('\n'.join(lines) + '\n')
+    return lines
 
 
 def plot(out_dir, runs, table, strategies, objects, times):
@@ -246,6 +253,46 @@ def physics_baseline(bag):
     return physics if physics['real_time_factor'] else None
 
 
+def solo_figures(runs_dir, object_name, seed, params_file=None, skin=True, log=print):
+    """The solo runs (solo_real_time_factors) and the physics alone of the pipelined one (physics_baseline):
+    (factors, CPU ms per step, physics or None, {ratio name: value})."""
+    label = object_label(object_name)
+    solo, solo_cpu = solo_real_time_factors(runs_dir, object_name, seed, params_file=params_file, skin=skin)
+    log(f'{label} dpf+refine seed {seed}, 60 s alone: RTF {solo}, CPU ms per control step {solo_cpu}')
+    physics = physics_baseline(runs_dir / f'{label}-dpf+refine-seed{seed}-solo-pipelined')
+    log(f'the same run, physics alone: {physics}')
+    ratios = {}
+    if solo['pipelined'] and solo['strict']:
+        ratios['real-time factor alone, pipelined / strict lockstep'] = solo['pipelined'] / solo['strict']
+    if physics and solo['pipelined']:
+        ratios['real-time factor alone, pipelined / physics alone'] = solo['pipelined'] / physics['real_time_factor']
+    return solo, solo_cpu, physics, ratios
+
+
+def run_real_time_benchmark(out_dir='bench/results', object_name='receiver', seed=1, log=print, params_file=None,
+                            skin=True):
+    """The real-time part of the benchmark alone (minutes, not an hour): the solo runs and the physics alone,
+    written to ``out_dir``/real_time.json and .md; returns the ratios."""
+    out_dir = Path(out_dir)
+    runs_dir = out_dir.parent / 'runs'
+    out_dir.mkdir(parents=True, exist_ok=True)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    solo, solo_cpu, physics, ratios = solo_figures(runs_dir, object_name, seed, params_file, skin, log)
+    measured = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
+    (out_dir / 'real_time.json').write_text(json.dumps(
+        {'measured': measured, 'object': object_label(object_name), 'seed': seed,
+         'params_file': params_file and str(params_file),
+         'skin': skin, 'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu, 'solo_physics': physics,
+         'ratios': ratios}, indent=1))
+    variant = _variant(params_file, skin)
+    lines = ['# Real-time factor benchmark', '', *([f'Variant: {variant}.', ''] if variant else []),
+             f'Measured {measured} on {os.cpu_count()} cores, nothing else running.', '',
+             *solo_lines(object_label(object_name), seed, solo, solo_cpu, physics),
+             '', '## Ratios', '', *[f'- {k}: {v:.3f}' for k, v in ratios.items()]]
+    (out_dir / 'real_time.md').write_text('\n'.join(lines) + '\n')
+    return ratios
+
+
 def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECTS, seeds=(1, 2, 3), sim_time=180.0,
                   jobs=2, log=print, params_file=None, skin=True):
     """Run the whole benchmark and write its results; returns (table, ratios). ``params_file`` replaces the
@@ -269,14 +316,8 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
                 f"{summary['coverage_5mm']:.3f}, RTF {summary['real_time_factor']}")
     labels = [object_label(o) for o in objects]
     table, ratios = aggregate(runs, strategies, labels)
-    solo, solo_cpu = solo_real_time_factors(runs_dir, objects[0], seeds[0], params_file=params_file, skin=skin)
-    log(f'{labels[0]} dpf+refine seed {seeds[0]}, 60 s alone: RTF {solo}, CPU ms per control step {solo_cpu}')
-    if solo['pipelined'] and solo['strict']:
-        ratios['real-time factor alone, pipelined / strict lockstep'] = solo['pipelined'] / solo['strict']
-    physics = physics_baseline(runs_dir / f'{labels[0]}-dpf+refine-seed{seeds[0]}-solo-pipelined')
-    log(f'the same run, physics alone: {physics}')
-    if physics and solo['pipelined']:
-        ratios['real-time factor alone, pipelined / physics alone'] = solo['pipelined'] / physics['real_time_factor']
+    solo, solo_cpu, physics, solo_ratios = solo_figures(runs_dir, objects[0], seeds[0], params_file, skin, log)
+    ratios.update(solo_ratios)
     (out_dir / 'exploration.json').write_text(json.dumps(
         {'sim_time_s': sim_time, 'seeds': list(seeds), 'jobs': jobs, 'params_file': params_file and str(params_file),
          'skin': skin, 'times_s': times.tolist(), 'runs': runs,

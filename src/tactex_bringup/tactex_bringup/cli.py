@@ -68,6 +68,15 @@ def build_parser():
     exploration.add_argument('--skin', action=argparse.BooleanOptionalAction, default=True,
                              help='every run with the skinned hand (default; --no-skin: the plain hand)')
     exploration.set_defaults(handler=_bench_exploration)
+    real_time = benches.add_parser('rtf', help='the real-time factor alone: one run strict, one pipelined, and '
+                                   'the physics alone (a few minutes)')
+    real_time.add_argument('--object', default='receiver')
+    real_time.add_argument('--seed', type=arguments.seed, default=1)
+    real_time.add_argument('--out', default='bench/results')
+    real_time.add_argument('--params-file', help='node parameters (default config/tactex.yaml)')
+    real_time.add_argument('--skin', action=argparse.BooleanOptionalAction, default=True,
+                           help='the skinned hand (default; --no-skin: the plain hand)')
+    real_time.set_defaults(handler=_bench_real_time)
 
     from tactex_bringup import cli_grasp, cli_recog, cli_tools
     cli_grasp.register(commands)
@@ -97,6 +106,20 @@ def _bench_exploration(args, console):
     for key, value in ratios.items():
         console.print(f'{key}: {value:.3f}')
     console.print(f'results in {args.out}/exploration.md')
+    return 0
+
+
+def _bench_real_time(args, console):
+    from tactex_bringup.bench_exploration import run_real_time_benchmark
+    from tactex_sim.objects import resolve_object
+    resolve_object(args.object)  # an unknown object fails now, in one line
+    if args.params_file and not Path(args.params_file).is_file():
+        raise ValueError(f'--params-file {args.params_file}: no such file')
+    ratios = run_real_time_benchmark(args.out, args.object, args.seed, log=console.print,
+                                     params_file=args.params_file, skin=args.skin)
+    for key, value in ratios.items():
+        console.print(f'{key}: {value:.3f}')
+    console.print(f'results in {args.out}/real_time.md')
     return 0
 
 

@@ -1,5 +1,6 @@
 """The exploration benchmark's plumbing (no explorations run here)."""
 
+import json
 from pathlib import Path
 import subprocess
 
@@ -81,3 +82,22 @@ def test_a_run_that_never_reaches_95_percent_counts_as_the_latest_in_the_t95_med
     assert table['box/dpf']['t_95_s'] == 140.0 and table['box/dpf']['efficiency'] == 2.0 / 140.0
     table, _ = bench_exploration.aggregate([run(1, 100.0), run(2, None), run(3, None)], ['dpf'], ['box'])
     assert table['box/dpf']['t_95_s'] is None and table['box/dpf']['efficiency'] is None
+
+
+def test_the_real_time_benchmark_writes_the_solo_runs_and_the_physics_alone(tmp_path, monkeypatch):
+    def fake_run_one(object_name, strategy, seed, sim_time, runs_dir, params_file, tag, skin):
+        pipelined = yaml.safe_load(params_file.read_text())['/**/sim']['ros__parameters']['pipelined']
+        return {'real_time_factor': 3.0 if pipelined else 2.0, 'cpu_ms_per_step': {'sim': 6.0}}
+
+    replayed = []
+    monkeypatch.setattr(bench_exploration, 'run_one', fake_run_one)
+    monkeypatch.setattr(bench_exploration, 'physics_baseline', lambda bag: replayed.append(bag) or {
+        'steps': 1500, 'physics_ms_per_step': 5.0, 'real_time_factor': 8.0, 'max_state_error': 0.0})
+    ratios = bench_exploration.run_real_time_benchmark(tmp_path / 'results', 'receiver', 2, log=lambda *_: None)
+    assert replayed == [tmp_path / 'runs' / 'receiver-dpf+refine-seed2-solo-pipelined']
+    assert ratios == {'real-time factor alone, pipelined / strict lockstep': 1.5,
+                      'real-time factor alone, pipelined / physics alone': 3.0 / 8.0}
+    saved = json.loads((tmp_path / 'results' / 'real_time.json').read_text())
+    assert saved['solo_real_time_factor'] == {'strict': 2.0, 'pipelined': 3.0} and saved['ratios'] == ratios
+    text = (tmp_path / 'results' / 'real_time.md').read_text()
+    assert '5.00 ms per control step, real-time factor 8.00' in text and 'pipelined / physics alone: 0.375' in text
