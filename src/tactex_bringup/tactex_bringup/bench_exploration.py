@@ -253,6 +253,15 @@ def physics_baseline(bag):
     return physics if physics['real_time_factor'] else None
 
 
+def _result_directories(out_dir):
+    """(results directory, runs directory beside it), both made."""
+    out_dir = Path(out_dir)
+    runs_dir = out_dir.parent / 'runs'
+    out_dir.mkdir(parents=True, exist_ok=True)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    return out_dir, runs_dir
+
+
 def solo_figures(runs_dir, object_name, seed, params_file=None, skin=True, log=print):
     """The solo runs (solo_real_time_factors) and the physics alone of the pipelined one (physics_baseline):
     (factors, CPU ms per step, physics or None, {ratio name: value})."""
@@ -273,10 +282,7 @@ def run_real_time_benchmark(out_dir='bench/results', object_name='receiver', see
                             skin=True):
     """The real-time part of the benchmark alone (minutes, not an hour): the solo runs and the physics alone,
     written to ``out_dir``/real_time.json and .md; returns the ratios."""
-    out_dir = Path(out_dir)
-    runs_dir = out_dir.parent / 'runs'
-    out_dir.mkdir(parents=True, exist_ok=True)
-    runs_dir.mkdir(parents=True, exist_ok=True)
+    out_dir, runs_dir = _result_directories(out_dir)
     solo, solo_cpu, physics, ratios = solo_figures(runs_dir, object_name, seed, params_file, skin, log)
     measured = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
     (out_dir / 'real_time.json').write_text(json.dumps(
@@ -298,10 +304,7 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
     """Run the whole benchmark and write its results; returns (table, ratios). ``params_file`` replaces the
     default node parameters and ``skin`` False gives every run the plain hand (a variant's benchmark)."""
     v_max = configured_max_speed(params_file)
-    out_dir = Path(out_dir)
-    runs_dir = out_dir.parent / 'runs'
-    out_dir.mkdir(parents=True, exist_ok=True)
-    runs_dir.mkdir(parents=True, exist_ok=True)
+    out_dir, runs_dir = _result_directories(out_dir)
     plan = [(o, s, n) for o in objects for s in strategies for n in seeds]
     times = np.arange(0.0, sim_time + 1e-9, 5.0)
     runs = []

@@ -38,10 +38,10 @@ def last_cloud(bag):
 
 def bag_label(bag):
     """The object name in the bag's summary.json (text before any '__' variant suffix), or the bag's name."""
-    summary = Path(bag) / 'summary.json'
+    from tactex_bringup.bag_io import read_summary
     try:
-        name = json.loads(summary.read_text(encoding='utf-8'))['object']
-    except (OSError, ValueError, KeyError, TypeError):
+        name = read_summary(bag, ('object',))['object']
+    except ValueError:  # no usable summary
         name = Path(bag).name
     return str(name).split('__')[0]
 

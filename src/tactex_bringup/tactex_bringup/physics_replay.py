@@ -8,13 +8,12 @@ recorded joint positions exactly; its time per control step is what the physics 
 from pathlib import Path
 import time
 
-import numpy as np
 from rosbags.typesys import Stores, get_typestore
 import yaml
 
 from tactex_bringup.bag_io import topic_messages
 from tactex_common.conversions import ns_from_time
-from tactex_sim.simulation import HandSimulation, PhysicsConfig
+from tactex_sim.simulation import HandSimulation, PhysicsConfig, command_velocities
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 
@@ -37,12 +36,11 @@ def sim_parameters(bag):
 def replay_physics(bag):
     """Replay the bag's joint_commands through a new HandSimulation built from the run's sim parameters.
 
-    A command is applied as the sim node applies it: only when stamped with the step the world waits for and
-    well formed (finite, one velocity per known joint). Returns {'steps': commands applied,
-    'physics_ms_per_step': wall ms per control step of applying a command, stepping and reading the joint
-    states and contacts (the sim node's work but its messages), 'real_time_factor': the control period over
-    that (the bound physics alone sets; None without steps), 'max_state_error': the largest |replayed -
-    recorded| joint position of any recorded step (0.0: the replay is the run)}.
+    A command is applied only when the sim node accepts it (simulation.command_velocities). Returns
+    {'steps': commands applied, 'physics_ms_per_step': wall ms per control step of applying a command, stepping
+    and reading the joint states and contacts (the sim node's work but its messages), 'real_time_factor': the
+    control period over that (the bound physics alone sets; None without steps), 'max_state_error': the largest
+    |replayed - recorded| joint position of any recorded step (0.0: the replay is the run)}.
     """
     parameters = sim_parameters(bag)
     defaults = PhysicsConfig()
@@ -69,11 +67,10 @@ def replay_physics(bag):
         if pipelined:  # the world runs one step ahead, under the zero command (simulation.Lockstep)
             sim.step()
         for command in topic_messages(bag, 'joint_commands', store, JOINT_STATE):
-            if (ns_from_time(command.header.stamp) != steps * period_ns or len(command.velocity) != len(command.name)
-                    or not np.all(np.isfinite(command.velocity)) or any(n not in index for n in command.name)):
-                continue  # the sim node drops it too
-            velocities = np.zeros(len(sim.joint_names))
-            velocities[[index[name] for name in command.name]] = command.velocity
+            velocities, _ = command_velocities(ns_from_time(command.header.stamp), steps * period_ns, command.name,
+                                               command.velocity, index)
+            if velocities is None:
+                continue  # the sim node dropped it too
             started = time.perf_counter()
             if pipelined:  # the next state is out before the command is applied
                 positions = sim.joint_state()[0]

@@ -21,7 +21,7 @@ from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import RawContactArray
-from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig
+from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig, command_velocities
 
 
 class SimNode(Node):
@@ -113,23 +113,11 @@ class SimNode(Node):
         self._contact_pub.publish(raw_contacts_to_msg(self._sim.sensor_contacts(), header))
 
     def _on_command(self, msg):
-        stamp_ns = ns_from_time(msg.header.stamp)
-        expected_ns = self._step * self._control_period_ns
-        if stamp_ns != expected_ns:
-            self.get_logger().warn(f'dropping joint_commands stamped {stamp_ns / 1e9:.3f} s; waiting for step '
-                                   f'{expected_ns / 1e9:.3f} s', throttle_duration_sec=2.0)
+        velocities, reason = command_velocities(ns_from_time(msg.header.stamp), self._step * self._control_period_ns,
+                                                msg.name, msg.velocity, self._joint_index)
+        if velocities is None:
+            self.get_logger().warn(reason, throttle_duration_sec=2.0)
             return
-        if len(msg.velocity) != len(msg.name) or not np.all(np.isfinite(msg.velocity)):
-            self.get_logger().warn('dropping joint_commands: velocity must be finite and as long as name',
-                                   throttle_duration_sec=2.0)
-            return
-        unknown = [n for n in msg.name if n not in self._joint_index]
-        if unknown:
-            self.get_logger().warn(f'dropping joint_commands with unknown joints {unknown[:3]}',
-                                   throttle_duration_sec=2.0)
-            return
-        velocities = np.zeros(len(self._sim.joint_names))
-        velocities[[self._joint_index[n] for n in msg.name]] = msg.velocity
         self._step += 1
         self._lockstep.answer(velocities, self._paced_publish_state)
         self._last_progress = time.monotonic()

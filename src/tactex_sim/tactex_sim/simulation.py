@@ -173,6 +173,23 @@ class HandSimulation:
         self._collision_dir.cleanup()
 
 
+def command_velocities(stamp_ns, expected_ns, names, velocities, joint_index):
+    """(velocities in joint order, '') of a joint_commands message the world accepts, or (None, why it is dropped):
+    it must be stamped with the step the world waits for (``expected_ns``), carry one finite velocity per name,
+    and name only joints of ``joint_index`` (name -> index)."""
+    if stamp_ns != expected_ns:
+        return None, (f'dropping joint_commands stamped {stamp_ns / 1e9:.3f} s; waiting for step '
+                      f'{expected_ns / 1e9:.3f} s')
+    if len(velocities) != len(names) or not np.all(np.isfinite(velocities)):
+        return None, 'dropping joint_commands: velocity must be finite and as long as name'
+    unknown = [n for n in names if n not in joint_index]
+    if unknown:
+        return None, f'dropping joint_commands with unknown joints {unknown[:3]}'
+    ordered = np.zeros(len(joint_index))
+    ordered[[joint_index[n] for n in names]] = velocities
+    return ordered, ''
+
+
 class Lockstep:
     """The order of stepping and publishing: the world moves only when the command for its last published
     state has arrived, so the same commands always give the same run.
