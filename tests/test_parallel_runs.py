@@ -14,8 +14,9 @@ from tactex_common.conversions import cloud_from_msg, ns_from_time
 
 REPO = Path(__file__).resolve().parents[1]
 CENTER = np.array([0.0, 0.0, 0.25])  # every built-in object's bounding-box centre
-# sensor noise, pad thickness, and a fingertip sinking in at a fast first impact (up to 6 mm measured) [m]
-TOLERANCE = 0.007
+# sensor noise, pad thickness, and a finger sinking in at a fast first impact [m]: up to 6.8 mm measured with
+# Bullet's contact threshold 0.02, 7.7 mm with the default 0.01 (README, Contact threshold)
+TOLERANCE = 0.008
 
 
 def on_own_surface(name, points):

@@ -23,6 +23,7 @@
     object_friction: 0.5
     object_collision: auto    # 'auto': the exact convex hull for a convex mesh, else the concave triangle mesh
     collision_faces: 600      # a concave collision mesh is decimated to this many triangles (0: never)
+    contact_breaking_threshold: 0.02  # Bullet's default, the value of this variant's runs (README, Contact threshold)
     command_timeout: 2.0      # wall seconds before a missing command is reported
     pipelined: false          # true: step under command k while the graph computes k+1 (RTF x1.8, but a
                               # 40 ms actuation delay that costs the field coverage; README, Lockstep)

@@ -51,7 +51,9 @@ def replay_physics(bag):
                            sensor_friction=parameters.get('hand_friction', defaults.sensor_friction),
                            object_friction=parameters.get('object_friction', defaults.object_friction),
                            object_collision=parameters.get('object_collision', defaults.object_collision),
-                           collision_faces=parameters.get('collision_faces', defaults.collision_faces))
+                           collision_faces=parameters.get('collision_faces', defaults.collision_faces),
+                           contact_breaking_threshold=parameters.get('contact_breaking_threshold',
+                                                                     defaults.contact_breaking_threshold))
     period_ns = round(config.time_step * 1e9) * config.substeps  # as the sim node stamps its steps
     home = {name: position for name, position in zip(parameters.get('home_joint_names', []),
                                                          parameters.get('home_joint_positions', [])) if name}

@@ -142,48 +142,60 @@ def rotation_z_axis(quaternion_xyzw):
 
 _ORIGIN = np.zeros(3)
 _ORIGIN.flags.writeable = False  # shared by the readings of every sensor out of contact
+_IDLE = []                       # _IDLE[i]: the reading of sensor i out of contact (immutable, so shared)
+
+
+def _idle_readings(count):
+    """A new list of the out-of-contact readings of sensors 0 .. count-1."""
+    _IDLE.extend(SensorReading(sensor_id, False, _ORIGIN, _ORIGIN, 0.0) for sensor_id in range(len(_IDLE), count))
+    return _IDLE[:count]
 
 
 def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal_source='sensor'):
     """Apply the sensor model to one step's raw contacts.
 
-    ``contacts`` is a list of dicts with keys sensor_id, sensor_position (3), sensor_orientation (xyzw),
-    position_on_sensor (3), normal_on_object (3), normal_force. Returns one SensorReading per sensor in
-    sensor-id order. A sensor is in contact when its summed normal force reaches ``force_threshold``; its
+    ``contacts`` holds the contact points as columns (the RawContactArray's): 'sensor_id' (n ints),
+    'sensor_position' (n×3), 'sensor_orientation' (n×4, xyzw), 'position_on_sensor' (n×3), 'normal_on_object'
+    (n×3) and 'normal_force' (n); points of unknown sensor ids are ignored. Returns one SensorReading per sensor
+    in sensor-id order. A sensor is in contact when its summed normal force reaches ``force_threshold``; its
     location is the force-weighted mean of its contact points (a skin's: its strongest contact point, since a
     skin is large enough to touch in separate places, whose mean would lie inside the hand) plus isotropic
     Gaussian noise of standard deviation ``position_noise`` [m].
+
+    Only the touched sensors are visited, each with its points' rows in arrival order (a stable sort), so the
+    sums and means are those of per-sensor lists, bit for bit.
     """
-    by_sensor = {}
-    for contact in contacts:
-        by_sensor.setdefault(contact['sensor_id'], []).append(contact)
-    readings = []
-    for sensor_id, sensor in enumerate(sensors):
-        group = by_sensor.get(sensor_id)
-        if group is None:
-            readings.append(SensorReading(sensor_id, False, _ORIGIN, _ORIGIN, 0.0))
-            continue
-        forces = np.array([c['normal_force'] for c in group], dtype=float)
+    sensor_ids = np.asarray(contacts['sensor_id'], dtype=int).reshape(-1)
+    all_forces = np.asarray(contacts['normal_force'], dtype=float).reshape(-1)
+    known = np.flatnonzero((sensor_ids >= 0) & (sensor_ids < len(sensors)))
+    rows_by_sensor = known[np.argsort(sensor_ids[known], kind='stable')]
+    touched, starts = np.unique(sensor_ids[rows_by_sensor], return_index=True)
+    readings = _idle_readings(len(sensors))
+    for sensor_id, start, end in zip(touched.tolist(), starts.tolist(), starts[1:].tolist() + [len(rows_by_sensor)]):
+        sensor, rows = sensors[sensor_id], rows_by_sensor[start:end]
+        forces = all_forces[rows]
         total = float(forces.sum())
         if total < force_threshold or total <= 0.0:
-            readings.append(SensorReading(sensor_id, False, _ORIGIN, _ORIGIN, total))
+            readings[sensor_id] = SensorReading(sensor_id, False, _ORIGIN, _ORIGIN, total)
             continue
         weights = forces / total
         if sensor.skin:
-            weights = (np.arange(len(group)) == int(np.argmax(forces))).astype(float)
-        location = weights @ np.array([c['position_on_sensor'] for c in group], dtype=float)
+            weights = (np.arange(len(rows)) == int(np.argmax(forces))).astype(float)
+        location = weights @ np.asarray(contacts['position_on_sensor'], dtype=float)[rows]
+        first = rows[0]
+        orientation = np.asarray(contacts['sensor_orientation'][first], dtype=float)
         if normal_source == 'true':
-            normal = weights @ np.array([c['normal_on_object'] for c in group], dtype=float)
+            normal = weights @ np.asarray(contacts['normal_on_object'], dtype=float)[rows]
         elif sensor.kind == 'sphere':
-            normal = np.asarray(group[0]['sensor_position'], dtype=float) - location
+            normal = np.asarray(contacts['sensor_position'][first], dtype=float) - location
         elif sensor.skin:
-            normal = _skin_normal(sensor, location, group[0]['sensor_position'], group[0]['sensor_orientation'])
+            normal = _skin_normal(sensor, location, contacts['sensor_position'][first], orientation)
         else:
-            normal = -rotation_z_axis(group[0]['sensor_orientation'])
+            normal = -rotation_z_axis(orientation)
         norm = np.linalg.norm(normal)
-        normal = normal / norm if norm > 1e-12 else -rotation_z_axis(group[0]['sensor_orientation'])
+        normal = normal / norm if norm > 1e-12 else -rotation_z_axis(orientation)
         location = location + rng.normal(0.0, position_noise, 3) if position_noise > 0 else location
-        readings.append(SensorReading(sensor_id, True, location, normal, total))
+        readings[sensor_id] = SensorReading(sensor_id, True, location, normal, total)
     return readings
 
 

@@ -56,6 +56,10 @@ class SimNode(Node):
         collision_faces = declare(self, 'collision_faces', defaults.collision_faces,
                                   'A concave collision mesh is decimated to this many triangles (0: never).',
                                   minimum=0, maximum=10000000)
+        contact_threshold = declare(self, 'contact_breaking_threshold', defaults.contact_breaking_threshold,
+                                    "Bullet's contactBreakingThreshold: contact points are kept up to this "
+                                    "factor times the smaller body's bounding radius apart (relative).",
+                                    minimum=1e-4, maximum=0.1)
         self._command_timeout = declare(self, 'command_timeout', 2.0,
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)
@@ -79,7 +83,8 @@ class SimNode(Node):
         config = PhysicsConfig(time_step=time_step, substeps=substeps, gravity=gravity,
                                solver_iterations=solver_iterations,
                                sensor_friction=hand_friction, object_friction=object_friction,
-                               object_collision=object_collision, collision_faces=collision_faces)
+                               object_collision=object_collision, collision_faces=collision_faces,
+                               contact_breaking_threshold=contact_threshold)
         self._sim = HandSimulation(urdf_path, object_mesh, object_scale, object_position, object_orientation,
                                    dict(zip(home_names, home_positions)), config)
         self._joint_index = {name: i for i, name in enumerate(self._sim.joint_names)}

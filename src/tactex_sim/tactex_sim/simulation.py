@@ -43,6 +43,12 @@ class PhysicsConfig:
     solver_iterations: int = 50
     object_collision: str = 'auto'    # 'concave' trimesh, 'convex' hull, or 'auto': the hull when the mesh is convex
     collision_faces: int = 600        # a concave collision mesh is decimated to this many triangles (0: never)
+    # Bullet's contactBreakingThreshold, relative (Bullet's default mode): a pair of bodies keeps contact points
+    # up to this factor times the smaller body's bounding radius apart, and a new point closer than that to an
+    # old one replaces it. Half Bullet's default 0.02: on the receiver 17 instead of 26 points per step, the
+    # physics 18 % cheaper, coverage at 60 s 0.87 instead of 0.77 (README, Contact threshold). Bullet holds it
+    # in one global variable: every world of a process gets the last one set.
+    contact_breaking_threshold: float = 0.01
 
 
 def object_collision_is_concave(mesh_path, mode):
@@ -83,7 +89,8 @@ class HandSimulation:
         self._client = BulletClient(connection_mode=pybullet.DIRECT)
         client = self._client
         client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
-                                         deterministicOverlappingPairs=1)
+                                         deterministicOverlappingPairs=1,
+                                         contactBreakingThreshold=config.contact_breaking_threshold)
         client.setGravity(0.0, 0.0, config.gravity)
         self.hand = client.loadURDF(urdf_path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
         shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=collision_mesh, meshScale=[object_scale] * 3,

@@ -78,10 +78,8 @@ class TactileNode(Node):
                  & (np.abs(np.linalg.norm(arrays['sensor_orientation'], axis=1) - 1.0) < QUATERNION_TOLERANCE))
         for sensor_id in sensor_ids[~valid]:
             self.get_logger().warn(f'dropping a malformed raw contact of sensor {sensor_id}', throttle_duration_sec=2.0)
-        contacts = [{'sensor_id': int(sensor_ids[i]), 'position_on_sensor': arrays['position_on_sensor'][i],
-                     'normal_on_object': arrays['normal_on_object'][i], 'sensor_position': arrays['sensor_position'][i],
-                     'sensor_orientation': arrays['sensor_orientation'][i],
-                     'normal_force': float(arrays['normal_force'][i, 0])} for i in np.flatnonzero(valid)]
+        contacts = {name: values[valid] for name, values in arrays.items()}
+        contacts['sensor_id'] = sensor_ids[valid]
         rng = np.random.default_rng([self._seed, stamp_ns])
         readings = read_sensors(self._sensors, contacts, self._force_threshold, self._position_noise, rng,
                                 self._normal_source)

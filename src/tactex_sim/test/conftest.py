@@ -5,9 +5,9 @@ import pytest
 
 
 def _press_on_box(start, joint, until=bool, urdf=None, config=None):
-    """(raw contacts of the first step that satisfies ``until``, one dict per contact as read_sensors takes them,
-    the sensor link names): the hand starts at the joint positions ``start`` beside the built-in box and
-    ``joint`` moves toward it at -0.02 (m/s)."""
+    """(raw contacts of the first step that satisfies ``until``, as columns (HandSimulation.sensor_contacts, what
+    read_sensors takes), the sensor link names): the hand starts at the joint positions ``start`` beside the
+    built-in box and ``joint`` moves toward it at -0.02 (m/s)."""
     from tactex_sim.hand_description import default_urdf_path
     from tactex_sim.objects import resolve_object
     from tactex_sim.simulation import HandSimulation, PhysicsConfig
@@ -16,18 +16,17 @@ def _press_on_box(start, joint, until=bool, urdf=None, config=None):
                          start, config or PhysicsConfig())
     velocities = np.zeros(len(sim.joint_names))
     velocities[sim.joint_names.index(joint)] = -0.02
-    contacts = []
+    contacts = {'sensor': []}
     try:
         for _ in range(100):
             sim.command(velocities)
             sim.step()
-            columns = sim.sensor_contacts()
-            contacts = [{name: values[i] for name, values in columns.items()} for i in range(len(columns['sensor']))]
-            if until(contacts):
+            contacts = sim.sensor_contacts()
+            if len(contacts['sensor']) and until(contacts):
                 break
     finally:
         sim.close()
-    assert contacts, 'the hand never touched the box'
+    assert len(contacts['sensor']), 'the hand never touched the box'
     return contacts, sim.sensor_links
 
 

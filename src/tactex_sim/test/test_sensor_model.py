@@ -27,6 +27,11 @@ def contact(sensor_id, on_sensor, force, sensor_position=(0, 0, 0), orientation=
             'normal_on_object': np.array(true_normal, float)}
 
 
+def columns(*contacts):
+    """The contacts as the columns read_sensors takes (a RawContactArray's)."""
+    return {key: np.array([c[key] for c in contacts]) for key in contacts[0]}
+
+
 def test_sensors_come_from_the_urdf_in_order():
     sensors = sensors_from_urdf(URDF)
     assert sensors == [SensorGeometry('tip_sensor', 'sphere', 0.01), SensorGeometry('pad_sensor', 'pad'),
@@ -45,7 +50,7 @@ def test_a_skin_on_an_unknown_link_or_shape_is_named():
 def test_sphere_normal_is_estimated_from_the_contact_location_on_the_sensor():
     sensors = sensors_from_urdf(URDF)
     # true object normal deliberately different: the estimate must not use it
-    readings = read_sensors(sensors, [contact(0, [0.0, 0.01, 0.0], 1.0, true_normal=(1, 0, 0))], 0.05, 0.0,
+    readings = read_sensors(sensors, columns(contact(0, [0.0, 0.01, 0.0], 1.0, true_normal=(1, 0, 0))), 0.05, 0.0,
                             np.random.default_rng(0))
     assert readings[0].in_contact and not readings[1].in_contact
     # the object touches the sphere at +y: its outward normal there points back to the sphere centre
@@ -56,7 +61,7 @@ def test_sphere_normal_is_estimated_from_the_contact_location_on_the_sensor():
 def test_pad_normal_is_the_pad_axis_and_true_normals_are_an_option():
     sensors = sensors_from_urdf(URDF)
     rotated = (np.sin(np.pi / 4), 0, 0, np.cos(np.pi / 4))  # 90 deg about x: z axis -> -y
-    raw = [contact(1, [0, 0, 0], 1.0, orientation=rotated, true_normal=(0, 0, 1))]
+    raw = columns(contact(1, [0, 0, 0], 1.0, orientation=rotated, true_normal=(0, 0, 1)))
     # the pad faces -y, so the object it touches faces +y
     np.testing.assert_allclose(read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0))[1].normal, [0, 1, 0],
                                atol=1e-12)
@@ -80,29 +85,41 @@ def test_phalanx_skin_normal_points_to_the_nearest_point_of_its_axis():
     side = contact(2, at + [0.0, 0.03, 0.01], 1.0, sensor_position=at, orientation=rotated, true_normal=(1, 0, 0))
     joint = contact(2, at + [0.0, -0.01, 0.0], 1.0, sensor_position=at, orientation=rotated)  # the joint sphere
     for raw, expected in ((side, [0, 0, -1]), (joint, [0, 1, 0])):
-        reading = read_sensors(sensors, [raw], 0.05, 0.0, np.random.default_rng(0))[2]
+        reading = read_sensors(sensors, columns(raw), 0.05, 0.0, np.random.default_rng(0))[2]
         np.testing.assert_allclose(reading.normal, expected, atol=1e-12)
 
 
 def test_palm_skin_normal_is_the_touched_face_and_its_location_the_strongest_contact():
     sensors = sensors_from_urdf(URDF)
     back, side = contact(3, [-0.01, 0.0, -0.03], 0.2), contact(3, [0.0, 0.04, -0.09], 0.1)
-    reading = read_sensors(sensors, [back, side], 0.05, 0.0, np.random.default_rng(0))[3]
+    reading = read_sensors(sensors, columns(back, side), 0.05, 0.0, np.random.default_rng(0))[3]
     np.testing.assert_allclose(reading.position, [-0.01, 0.0, -0.03])  # not the mean, inside the palm
     np.testing.assert_allclose(reading.normal, [1, 0, 0])
     side['normal_force'] = 0.3
-    np.testing.assert_allclose(read_sensors(sensors, [back, side], 0.05, 0.0, np.random.default_rng(0))[3].normal,
-                               [0, -1, 0])
+    reading = read_sensors(sensors, columns(back, side), 0.05, 0.0, np.random.default_rng(0))[3]
+    np.testing.assert_allclose(reading.normal, [0, -1, 0])
 
 
 def test_force_threshold_location_weighting_and_noise():
     sensors = sensors_from_urdf(URDF)
-    raw = [contact(0, [0.01, 0, 0], 0.03), contact(0, [0, 0.01, 0], 0.01)]
+    raw = columns(contact(0, [0.01, 0, 0], 0.03), contact(0, [0, 0.01, 0], 0.01))
     assert read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0))[0].in_contact is False
     reading = read_sensors(sensors, raw, 0.01, 0.0, np.random.default_rng(0))[0]
     np.testing.assert_allclose(reading.position, [0.0075, 0.0025, 0])
     noisy = [read_sensors(sensors, raw, 0.01, 0.001, np.random.default_rng(s))[0].position for s in range(400)]
     assert abs(np.std(np.array(noisy)[:, 0]) - 0.001) < 0.0002
+
+
+def test_interleaved_points_are_grouped_per_sensor_and_unknown_sensors_ignored():
+    sensors = sensors_from_urdf(URDF)
+    tip = [contact(0, [0.01, 0, 0], 0.03), contact(0, [0, 0.01, 0], 0.01)]
+    pad = contact(1, [0.002, 0.001, 0], 0.5)
+    alone = read_sensors(sensors, columns(*tip), 0.01, 0.0, np.random.default_rng(0))[0]
+    mixed = read_sensors(sensors, columns(tip[0], pad, contact(99, [0, 0, 0], 9.0), tip[1]), 0.01, 0.0,
+                         np.random.default_rng(0))
+    assert len(mixed) == len(sensors) and [r.in_contact for r in mixed] == [True, True, False, False]
+    assert mixed[0].position.tolist() == alone.position.tolist() and mixed[0].force == alone.force
+    np.testing.assert_allclose(mixed[1].position, [0.002, 0.001, 0])
 
 
 def test_point_set_keeps_readings_a_minimum_distance_apart_in_arrival_order():

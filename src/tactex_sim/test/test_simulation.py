@@ -44,7 +44,7 @@ def test_a_concave_mesh_collides_as_its_decimation_within_a_millimetre_of_it(tmp
 def test_fingertip_contacts_on_the_box_lie_on_its_top(mode, touch_box_top):
     """Bullet pads a hull by a collision margin; the simulator removes it, so contacts are on the surface."""
     contacts, top = touch_box_top(PhysicsConfig(object_collision=mode))
-    heights = np.array([c['position_on_object'][2] for c in contacts])
+    heights = contacts['position_on_object'][:, 2]
     np.testing.assert_allclose(heights, top, atol=2e-4)
 
 
@@ -114,11 +114,11 @@ def test_the_back_of_the_palm_is_sensed_by_its_skin_with_the_touched_face_for_no
     urdf = default_urdf_path(skin=True)
     sensors = sensors_from_urdf(Path(urdf).read_text())
     contacts, sensor_links = press_on_box({'arm_x': 0.05 + 0.0125 + 0.004, 'arm_z': 0.25 + 0.05}, 'arm_x',
-                                          until=lambda found: sum(c['normal_force'] for c in found) >= 0.05,
+                                          until=lambda found: found['normal_force'].sum() >= 0.05,
                                           urdf=urdf)
-    assert contacts and {c['sensor'] for c in contacts} == {'palm'}
+    assert set(contacts['sensor']) == {'palm'}
     palm = sensor_links.index('palm')
-    assert sensors[palm].kind == 'box' and all(c['sensor_id'] == palm for c in contacts)
+    assert sensors[palm].kind == 'box' and np.all(contacts['sensor_id'] == palm)
     reading = read_sensors(sensors, contacts, 0.05, 0.0, np.random.default_rng(0))[palm]
     assert reading.in_contact and reading.position[0] == pytest.approx(0.05, abs=5e-4)
     # the box face's outward normal, as far as the pressed hand stays upright
