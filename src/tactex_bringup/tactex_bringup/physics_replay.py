@@ -13,7 +13,7 @@ import yaml
 
 from tactex_bringup.bag_io import topic_messages
 from tactex_common.conversions import ns_from_time
-from tactex_sim.simulation import HandSimulation, PhysicsConfig, command_velocities
+from tactex_sim.simulation import HandSimulation, command_velocities, physics_config
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 
@@ -43,17 +43,7 @@ def replay_physics(bag):
     |replayed - recorded| joint position of any recorded step (0.0: the replay is the run)}.
     """
     parameters = sim_parameters(bag)
-    defaults = PhysicsConfig()
-    config = PhysicsConfig(time_step=parameters.get('time_step', defaults.time_step),
-                           substeps=parameters.get('substeps', defaults.substeps),
-                           solver_iterations=parameters.get('solver_iterations', defaults.solver_iterations),
-                           gravity=parameters.get('gravity', defaults.gravity),
-                           sensor_friction=parameters.get('hand_friction', defaults.sensor_friction),
-                           object_friction=parameters.get('object_friction', defaults.object_friction),
-                           object_collision=parameters.get('object_collision', defaults.object_collision),
-                           collision_faces=parameters.get('collision_faces', defaults.collision_faces),
-                           contact_breaking_threshold=parameters.get('contact_breaking_threshold',
-                                                                     defaults.contact_breaking_threshold))
+    config = physics_config(parameters)
     period_ns = round(config.time_step * 1e9) * config.substeps  # as the sim node stamps its steps
     home = {name: position for name, position in zip(parameters.get('home_joint_names', []),
                                                          parameters.get('home_joint_positions', [])) if name}

@@ -142,13 +142,6 @@ def rotation_z_axis(quaternion_xyzw):
 
 _ORIGIN = np.zeros(3)
 _ORIGIN.flags.writeable = False  # shared by the readings of every sensor out of contact
-_IDLE = []                       # _IDLE[i]: the reading of sensor i out of contact (immutable, so shared)
-
-
-def _idle_readings(count):
-    """A new list of the out-of-contact readings of sensors 0 .. count-1."""
-    _IDLE.extend(SensorReading(sensor_id, False, _ORIGIN, _ORIGIN, 0.0) for sensor_id in range(len(_IDLE), count))
-    return _IDLE[:count]
 
 
 def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal_source='sensor'):
@@ -167,10 +160,13 @@ def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal
     """
     sensor_ids = np.asarray(contacts['sensor_id'], dtype=int).reshape(-1)
     all_forces = np.asarray(contacts['normal_force'], dtype=float).reshape(-1)
+    on_sensor, true_normals, sensor_positions, orientations = (
+        np.asarray(contacts[name], dtype=float) for name in ('position_on_sensor', 'normal_on_object',
+                                                              'sensor_position', 'sensor_orientation'))
     known = np.flatnonzero((sensor_ids >= 0) & (sensor_ids < len(sensors)))
     rows_by_sensor = known[np.argsort(sensor_ids[known], kind='stable')]
     touched, starts = np.unique(sensor_ids[rows_by_sensor], return_index=True)
-    readings = _idle_readings(len(sensors))
+    readings = [SensorReading(sensor_id, False, _ORIGIN, _ORIGIN, 0.0) for sensor_id in range(len(sensors))]
     for sensor_id, start, end in zip(touched.tolist(), starts.tolist(), starts[1:].tolist() + [len(rows_by_sensor)]):
         sensor, rows = sensors[sensor_id], rows_by_sensor[start:end]
         forces = all_forces[rows]
@@ -181,15 +177,15 @@ def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal
         weights = forces / total
         if sensor.skin:
             weights = (np.arange(len(rows)) == int(np.argmax(forces))).astype(float)
-        location = weights @ np.asarray(contacts['position_on_sensor'], dtype=float)[rows]
+        location = weights @ on_sensor[rows]
         first = rows[0]
-        orientation = np.asarray(contacts['sensor_orientation'][first], dtype=float)
+        orientation = orientations[first]
         if normal_source == 'true':
-            normal = weights @ np.asarray(contacts['normal_on_object'], dtype=float)[rows]
+            normal = weights @ true_normals[rows]
         elif sensor.kind == 'sphere':
-            normal = np.asarray(contacts['sensor_position'][first], dtype=float) - location
+            normal = sensor_positions[first] - location
         elif sensor.skin:
-            normal = _skin_normal(sensor, location, contacts['sensor_position'][first], orientation)
+            normal = _skin_normal(sensor, location, sensor_positions[first], orientation)
         else:
             normal = -rotation_z_axis(orientation)
         norm = np.linalg.norm(normal)

@@ -21,7 +21,7 @@ from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import RawContactArray
-from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig, command_velocities
+from tactex_sim.simulation import HandSimulation, Lockstep, PhysicsConfig, command_velocities, physics_config
 
 
 class SimNode(Node):
@@ -40,26 +40,29 @@ class SimNode(Node):
         home_names = declare(self, 'home_joint_names', [''], 'Joints with a non-zero start position.')
         home_positions = declare(self, 'home_joint_positions', [0.0], 'Start positions of home_joint_names [rad or m].')
         defaults = PhysicsConfig()
-        time_step = declare(self, 'time_step', defaults.time_step, 'Physics time step [s].', minimum=1e-4, maximum=0.02)
-        substeps = declare(self, 'substeps', defaults.substeps, 'Physics steps per control step.',
-                           minimum=1, maximum=100)
-        solver_iterations = declare(self, 'solver_iterations', defaults.solver_iterations,
-                                    'Constraint solver iterations per physics step.', minimum=1, maximum=1000)
-        gravity = declare(self, 'gravity', -9.81, 'World z gravity [m/s^2].', minimum=-20.0, maximum=20.0)
-        hand_friction = declare(self, 'hand_friction', 0.3, 'Lateral friction of the hand links.',
-                                minimum=0.0, maximum=5.0)
-        object_friction = declare(self, 'object_friction', 0.5, 'Lateral friction of the object.',
-                                  minimum=0.0, maximum=5.0)
-        object_collision = declare(self, 'object_collision', defaults.object_collision,
-                                   "Object collision shape: 'concave' triangle mesh, 'convex' hull, or 'auto' "
-                                   '(the hull when the mesh is convex: a fingertip cannot slip inside it).')
-        collision_faces = declare(self, 'collision_faces', defaults.collision_faces,
-                                  'A concave collision mesh is decimated to this many triangles (0: never).',
-                                  minimum=0, maximum=10000000)
-        contact_threshold = declare(self, 'contact_breaking_threshold', defaults.contact_breaking_threshold,
-                                    "Bullet's contactBreakingThreshold: contact points are kept up to this "
-                                    "factor times the smaller body's bounding radius apart (relative).",
-                                    minimum=1e-4, maximum=0.1)
+        physics = {  # PHYSICS_PARAMETERS, whose PhysicsConfig the world gets
+            'time_step': declare(self, 'time_step', defaults.time_step, 'Physics time step [s].',
+                                 minimum=1e-4, maximum=0.02),
+            'substeps': declare(self, 'substeps', defaults.substeps, 'Physics steps per control step.',
+                                minimum=1, maximum=100),
+            'solver_iterations': declare(self, 'solver_iterations', defaults.solver_iterations,
+                                         'Constraint solver iterations per physics step.', minimum=1, maximum=1000),
+            'gravity': declare(self, 'gravity', defaults.gravity, 'World z gravity [m/s^2].',
+                               minimum=-20.0, maximum=20.0),
+            'hand_friction': declare(self, 'hand_friction', defaults.sensor_friction,
+                                     'Lateral friction of the hand links.', minimum=0.0, maximum=5.0),
+            'object_friction': declare(self, 'object_friction', defaults.object_friction,
+                                       'Lateral friction of the object.', minimum=0.0, maximum=5.0),
+            'object_collision': declare(self, 'object_collision', defaults.object_collision,
+                                        "Object collision shape: 'concave' triangle mesh, 'convex' hull, or 'auto' "
+                                        '(the hull when the mesh is convex: a fingertip cannot slip inside it).'),
+            'collision_faces': declare(self, 'collision_faces', defaults.collision_faces,
+                                       'A concave collision mesh is decimated to this many triangles (0: never).',
+                                       minimum=0, maximum=10000000),
+            'contact_breaking_threshold': declare(
+                self, 'contact_breaking_threshold', defaults.contact_breaking_threshold,
+                "Bullet's contactBreakingThreshold: contact points are kept up to this factor times the smaller "
+                "body's bounding radius apart (relative).", minimum=1e-4, maximum=0.1)}
         self._command_timeout = declare(self, 'command_timeout', 2.0,
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)
@@ -80,15 +83,11 @@ class SimNode(Node):
                 not np.isclose(np.linalg.norm(object_orientation), 1.0, atol=1e-3):
             raise ValueError("parameters 'object_position' (3) / 'object_orientation' (unit quaternion, 4) are "
                              'malformed')
-        config = PhysicsConfig(time_step=time_step, substeps=substeps, gravity=gravity,
-                               solver_iterations=solver_iterations,
-                               sensor_friction=hand_friction, object_friction=object_friction,
-                               object_collision=object_collision, collision_faces=collision_faces,
-                               contact_breaking_threshold=contact_threshold)
+        config = physics_config(physics)
         self._sim = HandSimulation(urdf_path, object_mesh, object_scale, object_position, object_orientation,
                                    dict(zip(home_names, home_positions)), config)
         self._joint_index = {name: i for i, name in enumerate(self._sim.joint_names)}
-        self._control_period_ns = round(time_step * 1e9) * substeps
+        self._control_period_ns = round(config.time_step * 1e9) * config.substeps
         self._step = 0
 
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', LOCKSTEP)

@@ -51,6 +51,20 @@ class PhysicsConfig:
     contact_breaking_threshold: float = 0.01
 
 
+# The sim node's parameter of each PhysicsConfig field: the field's own name but for the hand's friction.
+PHYSICS_PARAMETERS = {'time_step': 'time_step', 'substeps': 'substeps', 'gravity': 'gravity',
+                      'hand_friction': 'sensor_friction', 'object_friction': 'object_friction',
+                      'solver_iterations': 'solver_iterations', 'object_collision': 'object_collision',
+                      'collision_faces': 'collision_faces', 'contact_breaking_threshold': 'contact_breaking_threshold'}
+
+
+def physics_config(parameters):
+    """The PhysicsConfig of sim node parameters (name -> value, PHYSICS_PARAMETERS); a missing one keeps the
+    field's default."""
+    return PhysicsConfig(**{field: parameters[name] for name, field in PHYSICS_PARAMETERS.items()
+                            if name in parameters})
+
+
 def object_collision_is_concave(mesh_path, mode):
     """Whether the object's collision shape is its triangle mesh (True) or its convex hull (False).
 
