@@ -71,3 +71,4 @@
 /**/recorder:
   ros__parameters:
     discovery_period: 0.1
+    write_period: 0.05        # wall seconds between two takes of the received messages

@@ -27,6 +27,7 @@ import yaml
 
 from tactex_bringup import bag_io, evaluation
 from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
+from tactex_bringup.recorder_node import READER_NAME as RECORDER_READER
 from tactex_common.conversions import cloud_from_msg, ns_from_time
 from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.parameters import declare
@@ -212,13 +213,13 @@ class _Monitor:
             and ns_from_time(self.cloud.header.stamp) >= self.finished_stamp
 
     def recorder_ready(self, namespace):
-        """True when the recorder subscribes to /clock and every topic of the graph."""
+        """True when the recorder (its hidden reader node) subscribes to /clock and every topic of the graph."""
         try:
-            subscribed = {name for name, _ in self.node.get_subscriber_names_and_types_by_node('recorder', namespace)}
+            subscriptions = self.node.get_subscriber_names_and_types_by_node(RECORDER_READER, namespace)
         except Exception:  # the recorder is not discovered yet  # noqa: BLE001
             return False
         wanted = {'/clock'} | {f'{namespace.rstrip("/")}/{t}' for t in GRAPH_TOPICS}
-        return wanted <= subscribed
+        return wanted <= {name for name, _ in subscriptions}
 
 
 class Run:

@@ -1,22 +1,29 @@
 """Bag recorder node: subscribes to every selected topic as it appears and writes the raw CDR to an MCAP bag.
 
+The subscriptions belong to a hidden node that no executor spins, and a timer takes what they received every
+``write_period``: an executor wakes up for every message, about 0.3 ms of CPU each on the 2-core machine, seven
+per control step of a run (README, Lockstep).
+
 With ``foxglove_port`` set it also mirrors every recorded message to a Foxglove WebSocket server (live view).
 """
 
 import importlib
 import signal
-from functools import partial
+import struct
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMessage
 
 from tactex_bringup.bag_io import BagWriter, build_typestore, topic_selected
 from tactex_bringup.foxglove_bridge import FoxgloveMirror
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 
-DEPTH = 1000
+DEPTH = 1000      # messages a subscription holds between two takes (and at shutdown)
+CLOCK_TOPIC = '/clock'
+READER_NAME = '_recorder_reader'   # the hidden node of the subscriptions
 
 
 def _message_class(msgtype):
@@ -71,8 +78,13 @@ class Recorder(Node):
             raise ValueError("parameter 'bag_path' is required")
         if not self._prefixes or any(not prefix.startswith('/') for prefix in self._prefixes):
             raise ValueError(f"parameter 'topic_prefixes' = {self._prefixes!r}: each must start with '/'")
+        write_period = declare(self, 'write_period', 0.05,
+                               'How often the received messages are taken and written, wall clock [s]',
+                               minimum=0.005, maximum=1.0)
         self._subscriptions_by_topic = {}
         self._skipped = set()
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self._sim_time_ns = 0   # sim time of the last /clock received; 0 before the first, as a node clock has
         self._typestore = build_typestore()
         if foxglove_port:
             # Before the bag, so a port in use leaves no bag directory behind.
@@ -89,8 +101,18 @@ class Recorder(Node):
         finally:
             if self._bag is None:
                 self._close_mirror()  # the constructor fails, so destroy_node will not run
+        self._reader = Node(READER_NAME, context=self.context, namespace=self.get_namespace(),
+                            use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        # With sim time and /clock not recorded, a subscription of its own times the messages.
+        self._clock_timing = None
+        if self._sim_time and not topic_selected(CLOCK_TOPIC, self._prefixes, self._include_hidden):
+            self._clock_timing = self._reader.create_subscription(
+                ClockMessage, CLOCK_TOPIC, _ignore,
+                QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT), raw=True)
         # Steady clock: with use_sim_time a ROS-time timer would only fire when /clock ticks.
-        self.create_timer(period, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(period, self._discover, clock=steady)
+        self.create_timer(write_period, self._write_received, clock=steady)
         self.get_logger().info(f'recording into {bag_path}')
         if self._mirror is not None:
             self.get_logger().info(f'serving Foxglove WebSocket on ws://localhost:{self._mirror.port}')
@@ -118,18 +140,43 @@ class Recorder(Node):
             definition, _ = self._typestore.generate_msgdef(msgtype, ros_version=2)  # the bag knows it
             self._mirror.add_topic(topic, msgtype, definition)
         qos = _subscription_qos(publishers)
-        self._subscriptions_by_topic[topic] = self.create_subscription(
-            msg_class, topic, partial(self._on_message, topic), qos, raw=True)
+        self._subscriptions_by_topic[topic] = self._reader.create_subscription(
+            msg_class, topic, _ignore, qos, raw=True)
         self.get_logger().info(f'recording {topic} [{msgtype}] {qos.reliability.name.lower()} '
                                f'{qos.durability.name.lower()}')
 
-    def _on_message(self, topic, data):
-        # The node clock: sim time with use_sim_time (0 until the first /clock, which is sim time 0 of a
-        # tactex run), else the system clock, as `ros2 bag record --use-sim-time` does.
-        time_ns = self.get_clock().now().nanoseconds
-        self._bag.write(topic, time_ns, data)
-        if self._mirror is not None:
-            self._mirror.log(topic, data, time_ns)
+    def _write_received(self):
+        """Write every message received since the last call in the order they arrived; return how many.
+
+        Each is stamped as `ros2 bag record --use-sim-time` does: with use_sim_time the sim time of the last
+        /clock received before it, else its reception time (system clock).
+        """
+        received = self._take_received()
+        for received_ns, topic, data, record in received:
+            if topic == CLOCK_TOPIC and self._sim_time:
+                self._sim_time_ns = _clock_ns(data)
+            if not record:
+                continue
+            time_ns = self._sim_time_ns if self._sim_time else received_ns
+            self._bag.write(topic, time_ns, data)
+            if self._mirror is not None:
+                self._mirror.log(topic, data, time_ns)
+        return sum(record for *_, record in received)
+
+    def _take_received(self):
+        """(reception time [ns], topic, raw message, whether it is recorded) of everything the subscriptions
+        hold, in the order of reception."""
+        sources = [(topic, subscription, True) for topic, subscription in self._subscriptions_by_topic.items()]
+        if self._clock_timing is not None:
+            sources.append((CLOCK_TOPIC, self._clock_timing, False))
+        received = []
+        for topic, subscription, record in sources:
+            with subscription.handle:
+                while (taken := subscription.handle.take_message(subscription.msg_type, True)) is not None:
+                    data, info = taken
+                    received.append((info['received_timestamp'], topic, data, record))
+        received.sort(key=lambda entry: entry[0])
+        return received
 
     def _close_mirror(self):
         mirror, self._mirror = self._mirror, None
@@ -142,6 +189,7 @@ class Recorder(Node):
             summary = self._close_bag()
         finally:
             self._close_mirror()
+        self._reader.destroy_node()
         super().destroy_node()
         # Logged after destruction, when the node's /rosout publisher is gone: after a signal its
         # context is shut down and publishing the log to /rosout would fail.
@@ -157,7 +205,7 @@ class Recorder(Node):
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
             try:
-                drained = self._drain()
+                drained = self._write_received()
             finally:
                 counts = self._bag.message_counts()
                 self._bag.close()
@@ -166,18 +214,16 @@ class Recorder(Node):
             self._bag = None
         return summary
 
-    def _drain(self):
-        """Write the messages received but not yet taken by the executor; return how many.
 
-        On SIGINT/SIGTERM the executor stops at its next wait and would drop them.
-        """
-        drained = 0
-        for topic, subscription in self._subscriptions_by_topic.items():
-            with subscription.handle:
-                while (taken := subscription.handle.take_message(subscription.msg_type, True)) is not None:
-                    self._on_message(topic, taken[0])
-                    drained += 1
-        return drained
+def _ignore(_message):
+    """The callback of a subscription that is only ever taken from, never spun."""
+
+
+def _clock_ns(data):
+    """The time [ns] in a serialised rosgraph_msgs/Clock: CDR, a 4-byte encapsulation header whose second byte
+    says the byte order, then int32 sec and uint32 nanosec."""
+    sec, nanosec = struct.unpack_from('<iI' if data[1] & 1 else '>iI', data, 4)
+    return sec * 10**9 + nanosec
 
 
 def main(args=None):

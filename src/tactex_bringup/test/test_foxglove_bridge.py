@@ -119,6 +119,8 @@ def wait_refused(port):
             socket.create_connection(('127.0.0.1', port), timeout=TIMEOUT).close()
         except ConnectionRefusedError:
             return
+        except ConnectionResetError:
+            pass  # a listener that is closing accepted and dropped the connection
         assert time.monotonic() < deadline, f'port {port} still accepts connections'
         time.sleep(0.05)
 

@@ -10,10 +10,12 @@ import pytest
 from builtin_interfaces.msg import Time
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags, topic_counts
+from tactex_bringup.recorder_node import _clock_ns
 from tactex_common.domains import DomainLease, ros_environment
 from tactex_interfaces.msg import TactileContactArray
 
@@ -97,14 +99,21 @@ def test_recorder_refuses_existing_bag(tmp_path):
     assert 'bag_path' in output and 'exists already' in output
 
 
+def test_clock_time_is_read_from_the_serialised_message():
+    data = serialize_message(Clock(clock=Time(sec=7, nanosec=123_456_789)))
+    assert _clock_ns(data) == 7_123_456_789
+
+
 @pytest.mark.timeout(60)
-def test_recorder_stamps_with_sim_time(node, tmp_path):
+@pytest.mark.parametrize('prefixes', [f'[{NS}]', "['/']"], ids=['clock-not-recorded', 'clock-recorded'])
+def test_recorder_stamps_with_sim_time(node, tmp_path, prefixes):
     bag = tmp_path / 'bag'
     clock = node.create_publisher(Clock, '/clock', 10)
-    recorder = start_recorder('-p', f'bag_path:={bag}', '-p', f'topic_prefixes:=[{NS}]', '-p', 'use_sim_time:=true')
+    recorder = start_recorder('-p', f'bag_path:={bag}', '-p', f'topic_prefixes:={prefixes}', '-p', 'use_sim_time:=true')
     chat = None
     try:
-        wait_for(lambda: clock.get_subscription_count() > 0, 30, "the recorder's /clock subscription")
+        # The node clock's subscription and the one that times (and with '/' records) the messages.
+        wait_for(lambda: clock.get_subscription_count() >= 2, 30, "the recorder's /clock subscriptions")
 
         def ticking(condition):
             # The time source's /clock subscription is best effort and may miss a message: keep publishing.
@@ -129,5 +138,7 @@ def test_recorder_stamps_with_sim_time(node, tmp_path):
             if publisher is not None:
                 node.destroy_publisher(publisher)
     assert recorder.returncode == 0, output
-    stamps = [stamp for topic, _, stamp, _ in read_messages_rosbags(bag) if topic == f'{NS}/chat']
-    assert stamps == [5_000_000_250] * N
+    messages = list(read_messages_rosbags(bag))
+    assert [stamp for topic, _, stamp, _ in messages if topic == f'{NS}/chat'] == [5_000_000_250] * N
+    clock_stamps = {stamp for topic, _, stamp, _ in messages if topic == '/clock'}
+    assert clock_stamps == (set() if prefixes == f'[{NS}]' else {5_000_000_250})
