@@ -9,15 +9,16 @@ With ``foxglove_port`` set it also mirrors every recorded message to a Foxglove 
 
 import importlib
 import signal
-import struct
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock as ClockMessage
 
 from tactex_bringup.bag_io import BagWriter, build_typestore, topic_selected
 from tactex_bringup.foxglove_bridge import FoxgloveMirror
+from tactex_common.conversions import ns_from_time
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 
@@ -220,10 +221,8 @@ def _ignore(_message):
 
 
 def _clock_ns(data):
-    """The time [ns] in a serialised rosgraph_msgs/Clock: CDR, a 4-byte encapsulation header whose second byte
-    says the byte order, then int32 sec and uint32 nanosec."""
-    sec, nanosec = struct.unpack_from('<iI' if data[1] & 1 else '>iI', data, 4)
-    return sec * 10**9 + nanosec
+    """The time [ns] in a serialised rosgraph_msgs/Clock."""
+    return ns_from_time(deserialize_message(data, ClockMessage).clock)
 
 
 def main(args=None):
