@@ -38,6 +38,14 @@ def port(text):
     return value
 
 
+def domain_id(text):
+    """A ROS_DOMAIN_ID in [0, 101]: above 101 the DDS ports of a domain reach Linux's ephemeral port range."""
+    value = int(text)
+    if not 0 <= value <= 101:
+        raise argparse.ArgumentTypeError(f'must be a ROS_DOMAIN_ID in [0, 101], got {text}')
+    return value
+
+
 def namespace(text):
     """A valid ROS namespace, made absolute ('tactex' -> '/tactex'): the nodes' remapping needs it so."""
     from rclpy.exceptions import InvalidNamespaceException  # here: rclpy takes a while to import

@@ -48,6 +48,12 @@ def build_parser():
     explore.add_argument('--params-file', help='node parameters (default config/tactex.yaml)')
     explore.add_argument('--discovery', choices=('localhost', 'subnet'), default='localhost',
                          help='DDS discovery range (default: this host only)')
+    explore.add_argument('--domain-id', type=arguments.domain_id, metavar='N',
+                         help='run the graph in ROS_DOMAIN_ID N, for your own nodes to join (default: a free '
+                              'private domain, so that concurrent runs never meet)')
+    explore.add_argument('--hold', action='store_true',
+                         help='after the exploration keep the graph up, its services answering on the final point '
+                              'set, until Ctrl-C or SIGTERM (then exit 0)')
     explore.add_argument('--report', metavar='DIR', help='also write exploration.png (scene, point set, coverage)')
     explore.add_argument('--foxglove', nargs='?', type=arguments.port, const=8765, default=0, metavar='PORT',
                          help='serve the run live on a Foxglove WebSocket (default port 8765)')
@@ -135,8 +141,8 @@ def _explore(args, console):
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
                              bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
                              viewpoints=args.viewpoints, skin=args.skin, namespace=args.namespace,
-                             params_file=args.params_file,
-                             discovery_range=args.discovery.upper(), foxglove_port=args.foxglove)
+                             params_file=args.params_file, discovery_range=args.discovery.upper(),
+                             domain_id=args.domain_id, foxglove_port=args.foxglove)
     progress = Progress(TextColumn('[bold]exploring'), BarColumn(), TextColumn('{task.fields[status]}'),
                         TimeElapsedColumn(), console=console, transient=True, disable=args.no_progress)
     state = {'task': None, 'samples': None, 'scored': None, 'coverage': 0.0}
@@ -156,17 +162,47 @@ def _explore(args, console):
                         status=f'sim {sim_time:5.1f}/{options.sim_time:.0f} s  contacts {contacts:5d}  '
                                f'coverage@5mm {state["coverage"]:.2f}')
 
+    def hold(run, summary):
+        progress.stop()
+        _print_summary(console, summary, run.bag_path)
+        _hold_graph(run, options.namespace, console)
+
     with progress:
-        summary = run_exploration(options, on_progress)
-    table = Table(title=f'tactex explore: {summary["object"]}, seed {summary["seed"]}', show_header=False)
-    for key in ('termination', 'sim_time_s', 'wall_time_s', 'real_time_factor', 'contacts', 'coverage_5mm',
-                'coverage_10mm', 'chamfer_contacts_to_surface_mm', 'bag'):
-        table.add_row(key, str(summary[key]))
-    console.print(table)
+        summary = run_exploration(options, on_progress, hold if args.hold else None)
+    if args.hold:
+        console.print(f'graph stopped; bag {summary["bag"]}')
+    else:
+        _print_summary(console, summary, summary['bag'])
     if args.report:
         from tactex_bringup.report import exploration_report
         console.print(f'report: {exploration_report(summary["bag"], args.report)}')
     return 0
+
+
+def _print_summary(console, summary, bag):
+    table = Table(title=f'tactex explore: {summary["object"]}, seed {summary["seed"]}', show_header=False)
+    for key in ('termination', 'sim_time_s', 'wall_time_s', 'real_time_factor', 'contacts', 'coverage_5mm',
+                'coverage_10mm', 'chamfer_contacts_to_surface_mm'):
+        table.add_row(key, str(summary[key]))
+    table.add_row('bag', str(bag))
+    console.print(table)
+
+
+def _hold_graph(run, namespace, console):
+    """Keep the graph of ``run`` up until Ctrl-C or SIGTERM; a node that dies meanwhile ends it (GraphError)."""
+    prefix = namespace.rstrip('/')
+    console.print(f'graph up: ROS_DOMAIN_ID={run.domain_id}, services {prefix}/get_grasp_affordances, '
+                  f'{prefix}/fit_superquadric, {prefix}/reconstruct_surface, {prefix}/recognize, action '
+                  f'{prefix}/explore; Ctrl-C stops it', soft_wrap=True)
+    stop = []
+    previous = signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.append(True))
+    try:
+        while not stop:
+            run.spin(0.2)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def main(argv=None):

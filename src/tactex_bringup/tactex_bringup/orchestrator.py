@@ -72,6 +72,7 @@ class ExploreOptions:
     namespace: str = '/tactex'
     params_file: str | None = None
     discovery_range: str = 'LOCALHOST'
+    domain_id: int | None = None   # None: a free private domain (11..101); a number: that one, for your own nodes
     startup_timeout: float = 60.0
     foxglove_port: int = 0     # 0: no live view
     extra: dict = field(default_factory=dict)   # extra node parameters: {node: {name: value}}
@@ -249,11 +250,21 @@ class Run:
         self.close()
         return False
 
+    @property
+    def domain_id(self):
+        """The ROS_DOMAIN_ID the graph runs in (after ``start``): your own nodes join it with
+        ``rclpy.init(domain_id=run.domain_id)``."""
+        return None if self.lease is None else self.lease.domain_id
+
     # ---- lifecycle -----------------------------------------------------------------------------------------
     def start(self):
         """Start every node in the run's own domain and wait until the graph is ready."""
         self.bag_path.parent.mkdir(parents=True, exist_ok=True)
-        self.lease = DomainLease()
+        chosen = self.options.domain_id
+        try:
+            self.lease = DomainLease() if chosen is None else DomainLease(first=chosen, last=chosen)
+        except RuntimeError as error:  # every domain taken, or the chosen one: a usage error then
+            raise (GraphError if chosen is None else ValueError)(str(error)) from None
         env = ros_environment(self.lease.domain_id, self.options.discovery_range)
         os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')})
         self.context = rclpy.Context()
@@ -397,15 +408,28 @@ def summarize(run, result, wall_time, node_cpu):
     return summary
 
 
-def run_exploration(options, progress=None):
-    """Run one exploration end to end and return its summary (also written to the bag and --summary)."""
+def run_exploration(options, progress=None, hold=None):
+    """Run one exploration end to end and return its summary (also written to the bag and --summary).
+
+    ``hold(run, summary)``, when given, is called after the exploration with the graph still up (the summary
+    without the bag's figures yet): its services answer on the final point set until ``hold`` returns. A node
+    that dies meanwhile (GraphError) still leaves the summary written, then the error is raised.
+    """
     began = time.monotonic()
+    held, hold_error = 0.0, None
     with Run(options) as run:
         run.start()
         result, wall, node_cpu = run.explore(progress)
         summary = summarize(run, result, wall, node_cpu)
-    # after the graph is down and the bag is final
-    summary['total_wall_time_s'] = round(time.monotonic() - began, 3)
+        if hold is not None:
+            hold_began = time.monotonic()
+            try:
+                hold(run, summary)
+            except GraphError as error:
+                hold_error = error
+            held = time.monotonic() - hold_began
+    # after the graph is down and the bag is final; the time the graph was held is not the run's
+    summary['total_wall_time_s'] = round(time.monotonic() - began - held, 3)
     summary['bag'] = str(run.bag_path)
     summary['topics'] = bag_io.topic_counts(run.bag_path)
     text = json.dumps(summary, indent=2)
@@ -413,4 +437,6 @@ def run_exploration(options, progress=None):
     if options.summary:
         Path(options.summary).parent.mkdir(parents=True, exist_ok=True)
         Path(options.summary).write_text(text + '\n')
+    if hold_error is not None:
+        raise hold_error
     return summary

@@ -33,7 +33,8 @@ class DomainLease:
                 continue
             self._file, self.domain_id = handle, domain_id
             return
-        raise RuntimeError(f'no free ROS_DOMAIN_ID in {first}..{last}')
+        raise RuntimeError(f'ROS_DOMAIN_ID {first} is held by another tactex run' if first == last
+                           else f'no free ROS_DOMAIN_ID in {first}..{last}')
 
     def release(self):
         """Give the domain back."""

@@ -26,9 +26,13 @@ def test_a_lease_held_by_another_process_is_skipped_and_a_full_range_is_an_error
                                'time.sleep(60)'], stdout=subprocess.PIPE, text=True)
     try:
         assert holder.stdout.readline().strip() == '30'
-        with pytest.raises(RuntimeError, match='no free ROS_DOMAIN_ID in 30..30'):
+        with pytest.raises(RuntimeError, match='ROS_DOMAIN_ID 30 is held by another tactex run'):
             DomainLease(first=30, last=30, lock_dir=tmp_path)
-        assert DomainLease(first=30, last=31, lock_dir=tmp_path).domain_id == 31
+        neighbour = DomainLease(first=30, last=31, lock_dir=tmp_path)
+        assert neighbour.domain_id == 31
+        with pytest.raises(RuntimeError, match='no free ROS_DOMAIN_ID in 30..31'):
+            DomainLease(first=30, last=31, lock_dir=tmp_path)
+        neighbour.release()
     finally:
         holder.kill()
         holder.wait()

@@ -1,0 +1,79 @@
+"""Start the tactex graph from Python, explore an object, then ask its grasp node from a node of your own.
+
+    .venv/bin/python examples/explore_and_grasp.py [--object box] [--sim-time 60] [--seed 1] [--top 3]
+
+``run_exploration`` starts every node in a ROS domain of its own (``run.domain_id``), explores, and calls ``hold``
+with the graph still up; the graph stops and the bag is finalised when ``hold`` returns. Here ``hold`` starts a
+node of ours in that domain and calls ``get_grasp_affordances`` with an empty request, which ranks the graph's
+latest ``contact_cloud``: the final oriented point set of the exploration.
+"""
+
+import argparse
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from tactex_bringup.orchestrator import ExploreOptions, run_exploration
+from tactex_interfaces.srv import GetGraspAffordances
+
+
+class GraspClient(Node):
+    """A user's node: one client of the graph's grasp service."""
+
+    def __init__(self, context, namespace):
+        super().__init__('grasp_client', namespace=namespace, context=context)
+        self.client = self.create_client(GetGraspAffordances, 'get_grasp_affordances')
+
+    def request(self, executor, max_results, timeout=30.0):
+        """Rank the graph's latest point set; return the service's response."""
+        if not self.client.wait_for_service(timeout_sec=timeout):
+            raise RuntimeError('get_grasp_affordances is not available')
+        future = self.client.call_async(GetGraspAffordances.Request(max_results=max_results))
+        executor.spin_until_future_complete(future, timeout_sec=timeout)
+        if not future.done():
+            raise RuntimeError('get_grasp_affordances did not answer in time')
+        return future.result()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--object', default='box')
+    parser.add_argument('--sim-time', type=float, default=60.0)
+    parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--top', type=int, default=3)
+    parser.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
+    args = parser.parse_args()
+
+    options = ExploreOptions(object=args.object, sim_time=args.sim_time, seed=args.seed, bag=args.bag)
+    answers = []
+
+    def ask_for_grasps(run, summary):
+        # called with the graph still up, after the exploration
+        print(f'explored {summary["sim_time_s"]} s of sim time: {summary["contacts"]} contacts, coverage@5mm '
+              f'{summary["coverage_5mm"]}, ROS_DOMAIN_ID {run.domain_id}')
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=run.domain_id)
+        node = GraspClient(context, options.namespace)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        try:
+            answers.append(node.request(executor, args.top))
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=context)
+
+    summary = run_exploration(options, hold=ask_for_grasps)  # the graph stops when ask_for_grasps returns
+    response = answers[0]
+    print(f'bag {summary["bag"]}')
+    print(f'grasp service: {response.message}')
+    for rank, affordance in enumerate(response.affordances, start=1):
+        a, b = affordance.grasp_point_a, affordance.grasp_point_b
+        print(f'  {rank}. score {affordance.score:.2f}, width {affordance.width * 1000:.0f} mm, thumb at '
+              f'({a.x:.3f}, {a.y:.3f}, {a.z:.3f}) m, fingers at ({b.x:.3f}, {b.y:.3f}, {b.z:.3f}) m')
+    return 0 if response.success else 1
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
