@@ -21,3 +21,16 @@ def tactex(*args, timeout=600, **popen):
 def run_tactex():
     """The `tactex` runner."""
     return tactex
+
+
+def session_processes(session_id):
+    """``(pid, args)`` of the processes alive in the session (a CLI started in its own and every node it started)."""
+    out = subprocess.run(['ps', '-eo', 'pid=,sid=,args='], capture_output=True, text=True).stdout
+    rows = [line.split(None, 2) + [''] for line in out.splitlines()]
+    return [(int(row[0]), row[2]) for row in rows if int(row[1]) == session_id]
+
+
+@pytest.fixture(scope='session')
+def processes_of_session():
+    """``session_processes``, for the tests."""
+    return session_processes

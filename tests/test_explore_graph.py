@@ -96,13 +96,7 @@ def test_bad_arguments_exit_2(run_tactex):
     assert result.returncode == 2 and 'sim-time' in result.stderr
 
 
-def _session_processes(session_id):
-    """Processes still alive in the given session (the CLI and every node it started)."""
-    out = subprocess.run(['ps', '-eo', 'pid=,sid=,args='], capture_output=True, text=True).stdout
-    return [line for line in out.splitlines() if int(line.split()[1]) == session_id]
-
-
-def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path):
+def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path, processes_of_session):
     bag = tmp_path / 'bag'
     env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', 'sphere',
@@ -116,7 +110,7 @@ def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path):
     _, stderr = cli.communicate(timeout=60)
     assert cli.returncode == 130, stderr
     time.sleep(0.5)
-    assert _session_processes(cli.pid) == []
+    assert processes_of_session(cli.pid) == []
     messages = list(read_messages_rosbags(bag))
     assert len(messages) == len(list(read_messages_mcap(bag))) > 0
 

@@ -18,13 +18,6 @@ MODULES = dict(NODES)
 EXIT_WITHIN = 5.0  # seconds from the kill to the CLI's exit
 
 
-def session_processes(session_id):
-    """``(pid, args)`` of the processes alive in the session (the CLI and every node it started)."""
-    out = subprocess.run(['ps', '-eo', 'pid=,sid=,args='], capture_output=True, text=True).stdout
-    rows = [line.split(None, 2) + [''] for line in out.splitlines()]
-    return [(int(row[0]), row[2]) for row in rows if int(row[1]) == session_id]
-
-
 def wait_until_recording(bag, cli, timeout=120):
     """Wait until the bag's .mcap file exists and has grown over two seconds (chunks reach the disk)."""
     deadline = time.monotonic() + timeout
@@ -47,7 +40,7 @@ def wait_until_recording(bag, cli, timeout=120):
     pytest.param('tactile', marks=pytest.mark.slow),
     pytest.param('vmc', marks=pytest.mark.slow),
 ])
-def test_killed_node_stops_the_run(tmp_path, node):
+def test_killed_node_stops_the_run(tmp_path, node, processes_of_session):
     bag = tmp_path / 'bag'
     env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', 'box',
@@ -56,8 +49,8 @@ def test_killed_node_stops_the_run(tmp_path, node):
                            stderr=subprocess.PIPE, text=True)
     try:
         wait_until_recording(bag, cli)
-        targets = [pid for pid, args in session_processes(cli.pid) if f'-m {MODULES[node]} ' in args + ' ']
-        assert len(targets) == 1, session_processes(cli.pid)
+        targets = [pid for pid, args in processes_of_session(cli.pid) if f'-m {MODULES[node]} ' in args + ' ']
+        assert len(targets) == 1, processes_of_session(cli.pid)
         os.kill(targets[0], signal.SIGKILL)
         killed = time.monotonic()
         try:
@@ -70,7 +63,7 @@ def test_killed_node_stops_the_run(tmp_path, node):
             os.killpg(cli.pid, signal.SIGKILL)
             cli.wait()
     print(f'{node}: CLI exit {cli.returncode} {took:.2f} s after the kill')
-    left = session_processes(cli.pid)
+    left = processes_of_session(cli.pid)
     assert cli.returncode != 0
     assert f"node '{node}'" in stderr, stderr
     assert left == [], left

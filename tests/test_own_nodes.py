@@ -3,10 +3,12 @@
 import json
 import os
 from pathlib import Path
+import queue
 import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import psutil
@@ -16,22 +18,36 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from tactex_bringup.bag_io import read_messages_rosbags
-from tactex_common.domains import DomainLease
+from tactex_common.conversions import ns_from_time
+from tactex_common.domains import DomainLease, DomainTaken, MAX_DOMAIN_ID
 from tactex_interfaces.srv import GetGraspAffordances
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+SIM_TIME = 4.0
 
 
 def free_domain():
-    """A domain no tactex run holds now (given back at once, for the run under test to take)."""
-    with DomainLease() as lease:
-        return lease.domain_id
+    """A domain no tactex run holds now, given back at once for the run under test to take: from the top of the
+    range, as every other lease takes the lowest free one."""
+    for domain_id in range(MAX_DOMAIN_ID, 11, -1):
+        try:
+            with DomainLease(first=domain_id, last=domain_id):
+                return domain_id
+        except DomainTaken:
+            continue
+    pytest.fail('no free ROS domain')
 
 
-def final_cloud_width(bag):
-    """Points of the last contact_cloud the bag recorded."""
-    return [msg for topic, _, _, msg in read_messages_rosbags(bag) if topic == '/tactex/contact_cloud'][-1].width
+def bag_contents(bag):
+    """(points of the last contact_cloud, the last /clock time [s]) the bag recorded."""
+    clouds, clock = [], 0.0
+    for topic, _, _, msg in read_messages_rosbags(bag):
+        if topic == '/tactex/contact_cloud':
+            clouds.append(msg)
+        elif topic == '/clock':
+            clock = max(clock, ns_from_time(msg.clock) / 1e9)
+    return clouds[-1].width, clock
 
 
 def ask_for_grasps(domain_id, namespace='/tactex', timeout=30.0):
@@ -54,64 +70,100 @@ def ask_for_grasps(domain_id, namespace='/tactex', timeout=30.0):
         rclpy.try_shutdown(context=context)
 
 
-def start_held(tmp_path, domain_id):
-    """Start `tactex explore --hold` of a short box run in ``domain_id``; return the CLI once the graph is held."""
-    cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', 'box',
-                            '--sim-time', '4', '--seed', '2', '--bag', str(tmp_path / 'bag'), '--summary',
-                            str(tmp_path / 'summary.json'), '--domain-id', str(domain_id), '--hold',
-                            '--no-progress'], env=ENV, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, start_new_session=True)
-    deadline, lines = time.monotonic() + 180, []
-    while not any('graph up' in line for line in lines):
-        line = cli.stdout.readline()
-        if not line or time.monotonic() > deadline:
-            cli.kill()
-            pytest.fail(''.join(lines) + cli.communicate()[1])
-        lines.append(line)
-    assert f'ROS_DOMAIN_ID={domain_id}' in lines[-1] and '/tactex/get_grasp_affordances' in lines[-1]
-    return cli
+class HeldRun:
+    """`tactex explore --hold` of a short box run in its own session; ``stop()`` kills what is left of it."""
 
+    def __init__(self, tmp_path, domain_id, timeout=180.0):
+        self.bag, self.summary_path = tmp_path / 'bag', tmp_path / 'summary.json'
+        self.started = time.monotonic()
+        self.cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', 'box',
+                                     '--sim-time', str(SIM_TIME), '--seed', '2', '--bag', str(self.bag),
+                                     '--summary', str(self.summary_path), '--domain-id', str(domain_id), '--hold',
+                                     '--no-progress'], env=ENV, cwd=REPO, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True, start_new_session=True)
+        self.lines = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+        self.output = []
+        try:
+            while not any('graph up' in line for line in self.output):
+                self.output.append(self.lines.get(timeout=max(0.1, self.started + timeout - time.monotonic())))
+        except queue.Empty:
+            self.kill()
+            pytest.fail('no "graph up" line:\n' + ''.join(self.output) + self.cli.stderr.read())
+        except BaseException:  # a graph left held would run for ever
+            self.kill()
+            raise
+        self.held = time.monotonic()
 
-def _terminal_ctrl_c(cli):
-    os.killpg(cli.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole foreground group
+    def _read(self):
+        for line in self.cli.stdout:
+            self.lines.put(line)
+
+    def finish(self, timeout=60.0):
+        """Wait for the CLI's exit; return (its code, the rest of its stdout, its stderr)."""
+        self.cli.wait(timeout=timeout)
+        self.exited = time.monotonic()
+        rest = []
+        while not self.lines.empty():
+            rest.append(self.lines.get())
+        return self.cli.returncode, ''.join(rest), self.cli.stderr.read()
+
+    def kill(self):
+        """SIGKILL the CLI's process group (its nodes' too) if anything of it is still alive."""
+        try:
+            os.killpg(self.cli.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        self.cli.wait()
 
 
 @pytest.mark.timeout(300)
-@pytest.mark.parametrize('stop', [_terminal_ctrl_c, lambda cli: cli.send_signal(signal.SIGTERM)],
-                         ids=['ctrl-c', 'sigterm'])
-def test_a_held_graph_in_the_chosen_domain_answers_on_its_final_point_set_until_stopped(tmp_path, stop):
+@pytest.mark.parametrize('stop', [
+    lambda cli: os.killpg(cli.pid, signal.SIGINT),   # a terminal's Ctrl-C: the whole foreground group
+    lambda cli: cli.send_signal(signal.SIGTERM),     # a supervisor stopping the CLI
+    lambda cli: os.killpg(cli.pid, signal.SIGTERM),  # ... or its whole group
+], ids=['ctrl-c', 'sigterm', 'sigterm-to-group'])
+def test_a_held_graph_in_the_chosen_domain_answers_on_its_final_point_set_until_stopped(
+        tmp_path, stop, processes_of_session):
     domain_id = free_domain()
-    cli = start_held(tmp_path, domain_id)
+    run = HeldRun(tmp_path, domain_id)
+    assert f'ROS_DOMAIN_ID={domain_id}' in run.output[-1] and '/tactex/get_grasp_affordances' in run.output[-1]
     try:
         time.sleep(2.0)  # held: the graph stays up after its exploration
-        assert cli.poll() is None
+        assert run.cli.poll() is None
         response = ask_for_grasps(domain_id)
-        stop(cli)
-        out, err = cli.communicate(timeout=60)
+        stop(run.cli)
+        stopped = time.monotonic()
+        code, out, err = run.finish()
+        time.sleep(0.5)
+        left = processes_of_session(run.cli.pid)
     finally:
-        if cli.poll() is None:
-            cli.kill()
-    assert cli.returncode == 0, err
-    assert 'graph stopped' in out
-    summary = json.loads((tmp_path / 'summary.json').read_text())
+        run.kill()
+    assert code == 0, err
+    assert 'graph stopped' in out and left == []
+    summary = json.loads(run.summary_path.read_text())
     assert summary['termination'] == 'time_budget'
+    # start to stop without the time held (at least the 2 s above): up to the "graph up" line, then the stop
+    assert summary['total_wall_time_s'] < (run.held - run.started) + (run.exited - stopped) + 1.0
+    points, last_clock = bag_contents(run.bag)
     assert response.success
-    assert response.point_count == summary['contacts'] == final_cloud_width(tmp_path / 'bag') > 0
+    assert response.point_count == summary['contacts'] == points > 0
+    assert last_clock <= SIM_TIME + 0.05  # no step while held (the pipelined sim is one step ahead)
 
 
 @pytest.mark.timeout(300)
 def test_a_node_that_dies_while_held_stops_the_graph_and_the_summary_is_still_written(tmp_path):
-    cli = start_held(tmp_path, free_domain())
+    run = HeldRun(tmp_path, free_domain())
     try:
-        grasp = [p for p in psutil.Process(cli.pid).children() if 'tactex_grasp.grasp_node' in ' '.join(p.cmdline())]
+        grasp = [node for node in psutil.Process(run.cli.pid).children()
+                 if 'tactex_grasp.grasp_node' in ' '.join(node.cmdline())]
         assert len(grasp) == 1
         grasp[0].kill()
-        _, err = cli.communicate(timeout=60)
+        code, _, err = run.finish()
     finally:
-        if cli.poll() is None:
-            cli.kill()
-    assert cli.returncode == 1 and "node 'grasp' was killed by SIGKILL" in err
-    assert json.loads((tmp_path / 'summary.json').read_text())['contacts'] == final_cloud_width(tmp_path / 'bag')
+        run.kill()
+    assert code == 1 and "node 'grasp' was killed by SIGKILL" in err
+    assert json.loads(run.summary_path.read_text())['contacts'] == bag_contents(run.bag)[0] > 0
 
 
 def test_a_domain_another_run_holds_is_refused_naming_it(run_tactex, tmp_path):
@@ -135,5 +187,6 @@ def test_the_python_example_explores_and_ranks_the_final_point_set_from_its_own_
     result = subprocess.run([sys.executable, 'examples/explore_and_grasp.py', '--object', 'box', '--sim-time', '4',
                              '--bag', str(bag)], env=ENV, cwd=REPO, capture_output=True, text=True, timeout=240)
     assert result.returncode == 0, result.stderr + result.stdout
-    points = int(re.search(r'of (\d+) points', result.stdout).group(1))
-    assert points == json.loads((bag / 'summary.json').read_text())['contacts'] == final_cloud_width(bag) > 0
+    answer = re.search(r'grasp service: \d+ affordances from \d+ faces of (\d+) points', result.stdout)
+    assert answer, result.stdout
+    assert int(answer.group(1)) == json.loads((bag / 'summary.json').read_text())['contacts'] == bag_contents(bag)[0]

@@ -39,11 +39,12 @@ def port(text):
 
 
 def domain_id(text):
-    """A ROS_DOMAIN_ID in [0, 101]: above 101 the DDS ports of a domain reach Linux's ephemeral port range."""
-    value = int(text)
-    if not 0 <= value <= 101:
-        raise argparse.ArgumentTypeError(f'must be a ROS_DOMAIN_ID in [0, 101], got {text}')
-    return value
+    """A ROS_DOMAIN_ID a run may use (tactex_common.domains.check_domain_id)."""
+    from tactex_common.domains import check_domain_id, MAX_DOMAIN_ID
+    try:
+        return check_domain_id(int(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'must be a ROS_DOMAIN_ID in [0, {MAX_DOMAIN_ID}], got {text}') from None
 
 
 def namespace(text):

@@ -190,15 +190,19 @@ def _print_summary(console, summary, bag):
 
 def _hold_graph(run, namespace, console):
     """Keep the graph of ``run`` up until Ctrl-C or SIGTERM; a node that dies meanwhile ends it (GraphError)."""
-    prefix = namespace.rstrip('/')
-    console.print(f'graph up: ROS_DOMAIN_ID={run.domain_id}, services {prefix}/get_grasp_affordances, '
-                  f'{prefix}/fit_superquadric, {prefix}/reconstruct_surface, {prefix}/recognize, action '
-                  f'{prefix}/explore; Ctrl-C stops it', soft_wrap=True)
+    from tactex_bringup.orchestrator import GraphError, SERVICES
     stop = []
     previous = signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.append(True))
     try:
+        prefix = namespace.rstrip('/')
+        console.print(f'graph up: ROS_DOMAIN_ID={run.domain_id}, services '
+                      f'{", ".join(f"{prefix}/{name}" for name in SERVICES)}; Ctrl-C stops it', soft_wrap=True)
         while not stop:
-            run.spin(0.2)
+            try:
+                run.spin(0.2)
+            except GraphError:
+                if not stop:  # the nodes got the SIGTERM too (sent to the process group): that is a stop
+                    raise
     except KeyboardInterrupt:
         pass
     finally:

@@ -2,7 +2,7 @@
 shuts everything down, and writes the summary.
 
 The orchestrator is also a small ROS node of the run (action client, progress subscriptions); it lives in
-the run's private ROS domain, so concurrent runs never see each other.
+the run's ROS domain, leased so that concurrent runs never see each other: a free one, or the one asked for.
 """
 
 from dataclasses import dataclass, field
@@ -29,7 +29,7 @@ from tactex_bringup import bag_io, evaluation
 from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
 from tactex_bringup.recorder_node import READER_NAME as RECORDER_READER
 from tactex_common.conversions import cloud_from_msg, ns_from_time
-from tactex_common.domains import DomainLease, ros_environment
+from tactex_common.domains import check_domain_id, DomainLease, DomainTaken, ros_environment
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_field.potential_field import ObjectEstimate
@@ -49,6 +49,8 @@ NODES = (  # (node name, module)
 )
 GRAPH_TOPICS = ('joint_states', 'raw_contacts', 'contacts', 'contact_cloud', 'rcp_states', 'rcp_targets',
                 'joint_commands', 'field_sources', 'field_markers', 'exploration_status')
+SERVICES = ('get_grasp_affordances', 'fit_superquadric', 'reconstruct_surface', 'recognize')  # a held graph's
+RUN_ENVIRONMENT = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')
 
 
 class GraphError(RuntimeError):
@@ -238,6 +240,7 @@ class Run:
         self.params_file = params_file
         self.processes = []
         self.lease = None
+        self._saved_environment = {}
         self.context = None
         self.monitor = None
         self.estimate = None
@@ -252,8 +255,7 @@ class Run:
 
     @property
     def domain_id(self):
-        """The ROS_DOMAIN_ID the graph runs in (after ``start``): your own nodes join it with
-        ``rclpy.init(domain_id=run.domain_id)``."""
+        """The ROS_DOMAIN_ID of the graph once started (None before); join it: ``rclpy.init(domain_id=...)``."""
         return None if self.lease is None else self.lease.domain_id
 
     # ---- lifecycle -----------------------------------------------------------------------------------------
@@ -261,12 +263,20 @@ class Run:
         """Start every node in the run's own domain and wait until the graph is ready."""
         self.bag_path.parent.mkdir(parents=True, exist_ok=True)
         chosen = self.options.domain_id
-        try:
-            self.lease = DomainLease() if chosen is None else DomainLease(first=chosen, last=chosen)
-        except RuntimeError as error:  # every domain taken, or the chosen one: a usage error then
-            raise (GraphError if chosen is None else ValueError)(str(error)) from None
+        if chosen is None:
+            try:
+                self.lease = DomainLease()
+            except DomainTaken as error:
+                raise GraphError(str(error)) from None
+        else:
+            try:
+                self.lease = DomainLease(first=check_domain_id(chosen), last=chosen)
+            except DomainTaken as error:  # the caller asked for a domain another run holds
+                raise ValueError(str(error)) from None
         env = ros_environment(self.lease.domain_id, self.options.discovery_range)
-        os.environ.update({k: env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')})
+        # This process's own nodes (and rclpy.init without a domain) join the run's domain until close().
+        self._saved_environment = {k: os.environ.get(k) for k in RUN_ENVIRONMENT}
+        os.environ.update({k: env[k] for k in RUN_ENVIRONMENT})
         self.context = rclpy.Context()
         # The orchestrator's own parameters (the estimate noise) come from the same file as the nodes'.
         try:
@@ -370,6 +380,12 @@ class Run:
         if self.lease is not None:
             self.lease.release()
             self.lease = None
+        for key, value in self._saved_environment.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        self._saved_environment = {}
         if self.bag_path.is_dir():
             shutil.copytree(self.workdir, self.bag_path / 'logs', dirs_exist_ok=True)
         shutil.rmtree(self.workdir, ignore_errors=True)
@@ -412,8 +428,9 @@ def run_exploration(options, progress=None, hold=None):
     """Run one exploration end to end and return its summary (also written to the bag and --summary).
 
     ``hold(run, summary)``, when given, is called after the exploration with the graph still up (the summary
-    without the bag's figures yet): its services answer on the final point set until ``hold`` returns. A node
-    that dies meanwhile (GraphError) still leaves the summary written, then the error is raised.
+    without the bag's figures yet): its services answer on the final point set until ``hold`` returns. ``hold``
+    should call ``run.spin(timeout)`` while it waits, which raises GraphError when a node dies. Whatever ``hold``
+    raises is raised after the summary is written.
     """
     began = time.monotonic()
     held, hold_error = 0.0, None
@@ -425,7 +442,7 @@ def run_exploration(options, progress=None, hold=None):
             hold_began = time.monotonic()
             try:
                 hold(run, summary)
-            except GraphError as error:
+            except BaseException as error:  # the exploration's summary is written first, then it is raised
                 hold_error = error
             held = time.monotonic() - hold_began
     # after the graph is down and the bag is final; the time the graph was held is not the run's

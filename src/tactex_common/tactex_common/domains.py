@@ -11,15 +11,29 @@ import sys
 import tempfile
 
 
+MAX_DOMAIN_ID = 101  # above it the DDS ports of a domain reach Linux's ephemeral port range
+
+
+class DomainTaken(RuntimeError):
+    """The domain asked for, or every domain of the range, is held by another lease."""
+
+
+def check_domain_id(value):
+    """Return ``value`` as a ROS_DOMAIN_ID a run may use, or raise ValueError naming it."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_DOMAIN_ID:
+        raise ValueError(f'ROS_DOMAIN_ID must be an integer in [0, {MAX_DOMAIN_ID}], got {value!r}')
+    return value
+
+
 class DomainLease:
     """An exclusive ROS_DOMAIN_ID, held by an flock until released (or the ``with`` block ends) or until its
     process exits.
 
     Domains 11..101 by default: below 11 are the ones people pick by hand; above 101 the DDS ports reach
-    Linux's ephemeral port range.
+    Linux's ephemeral port range. Raises DomainTaken when none of ``first``..``last`` is free.
     """
 
-    def __init__(self, first=11, last=101, lock_dir=None):
+    def __init__(self, first=11, last=MAX_DOMAIN_ID, lock_dir=None):
         self._dir = Path(lock_dir or Path(tempfile.gettempdir()) / 'tactex-domains')
         self._dir.mkdir(parents=True, exist_ok=True)
         self._file = None
@@ -33,8 +47,8 @@ class DomainLease:
                 continue
             self._file, self.domain_id = handle, domain_id
             return
-        raise RuntimeError(f'ROS_DOMAIN_ID {first} is held by another tactex run' if first == last
-                           else f'no free ROS_DOMAIN_ID in {first}..{last}')
+        raise DomainTaken(f'ROS_DOMAIN_ID {first} is held by another tactex run' if first == last
+                          else f'no free ROS_DOMAIN_ID in {first}..{last}')
 
     def release(self):
         """Give the domain back."""

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from tactex_common.domains import DomainLease, ros_environment
+from tactex_common.domains import check_domain_id, DomainLease, MAX_DOMAIN_ID, ros_environment
 
 
 def test_concurrent_leases_get_different_domains_and_a_released_one_is_reused(tmp_path):
@@ -45,3 +45,10 @@ def test_the_environment_of_a_domain_keeps_discovery_on_this_host_and_finds_this
     assert env['ROS_DOMAIN_ID'] == '42' and env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
     assert env['AMENT_PREFIX_PATH'].split(':') == [sys.prefix, '/opt/elsewhere']
     assert ros_environment(42, 'SUBNET')['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'SUBNET'
+
+
+def test_a_domain_id_outside_what_a_run_may_use_is_refused_naming_it():
+    assert check_domain_id(0) == 0 and check_domain_id(MAX_DOMAIN_ID) == MAX_DOMAIN_ID
+    for bad in (-1, MAX_DOMAIN_ID + 1, 232, 3.0, '7', True):
+        with pytest.raises(ValueError, match=f'got {bad!r}'):
+            check_domain_id(bad)

@@ -97,6 +97,7 @@ class SimNode(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.25, self._check_timeout, clock=wall)
         self._last_progress = time.monotonic()
+        self._stall_reported = None  # the step whose missing command was reported
         self._wall_start = None
         self._lockstep = Lockstep(self._sim, pipelined)
         self._lockstep.begin(self._publish_state)
@@ -136,11 +137,12 @@ class SimNode(Node):
         self._publish_state()
 
     def _check_timeout(self):
+        # Once per step: a graph idle between goals (or held after one) would repeat it for as long as it idles.
         waited = time.monotonic() - self._last_progress
-        if self._step > 0 and waited > self._command_timeout:
+        if self._step > 0 and waited > self._command_timeout and self._stall_reported != self._step:
+            self._stall_reported = self._step
             self.get_logger().warn(f'no joint_commands for step {self._step} ({self._stamp().sec}.'
-                                   f'{self._stamp().nanosec:09d} s) after {waited:.1f} s wall time; holding',
-                                   throttle_duration_sec=self._command_timeout)
+                                   f'{self._stamp().nanosec:09d} s) after {waited:.1f} s wall time; holding')
 
     def destroy_node(self):
         """Disconnect PyBullet before the node goes."""
