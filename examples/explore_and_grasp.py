@@ -68,6 +68,8 @@ def main():
     response = answers[0]
     print(f'bag {summary["bag"]}')
     print(f'grasp service: {response.message}')
+    if response.success and not response.affordances:
+        print('  no pair of opposing faces yet: explore longer (--sim-time)')
     for rank, affordance in enumerate(response.affordances, start=1):
         a, b = affordance.grasp_point_a, affordance.grasp_point_b
         print(f'  {rank}. score {affordance.score:.2f}, width {affordance.width * 1000:.0f} mm, thumb at '

@@ -11,6 +11,9 @@ import sys
 import threading
 import time
 
+import trimesh
+
+import numpy as np
 import psutil
 import pytest
 import rclpy
@@ -20,7 +23,8 @@ from rclpy.node import Node
 from tactex_bringup.bag_io import read_messages_rosbags
 from tactex_common.conversions import ns_from_time
 from tactex_common.domains import DomainLease, DomainTaken, MAX_DOMAIN_ID
-from tactex_interfaces.srv import GetGraspAffordances
+from tactex_interfaces.srv import GetGraspAffordances, Recognize
+from tactex_recog.recognition import ModelDatabase, tactile_model
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
@@ -50,17 +54,31 @@ def bag_contents(bag):
     return clouds[-1].width, clock
 
 
-def ask_for_grasps(domain_id, namespace='/tactex', timeout=30.0):
-    """Call get_grasp_affordances with an empty request (the latest contact_cloud) from a node in ``domain_id``."""
+@pytest.fixture(scope='module')
+def model_database(tmp_path_factory):
+    """A recognition database of a synthetic box and sphere (at the built-in objects' place)."""
+    database = ModelDatabase()
+    for label, mesh in (('box', trimesh.creation.box(extents=(0.10, 0.07, 0.05))),
+                        ('sphere', trimesh.creation.icosphere(subdivisions=4, radius=0.04))):
+        mesh.apply_translation((0.0, 0.0, 0.25))
+        points, faces = trimesh.sample.sample_surface(mesh, 300, seed=1)
+        database.add(label, tactile_model(np.asarray(points), mesh.face_normals[faces]).descriptor)
+    path = tmp_path_factory.mktemp('recog') / 'db.json'
+    database.save(path)
+    return path
+
+
+def ask(domain_id, service_type, name, namespace='/tactex', timeout=30.0):
+    """Call service ``name`` with an empty request (the latest contact_cloud) from a node in ``domain_id``."""
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
     node = Node('test_client', namespace=namespace, context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     try:
-        client = node.create_client(GetGraspAffordances, 'get_grasp_affordances')
+        client = node.create_client(service_type, name)
         assert client.wait_for_service(timeout_sec=timeout)
-        future = client.call_async(GetGraspAffordances.Request())
+        future = client.call_async(service_type.Request())
         executor.spin_until_future_complete(future, timeout_sec=timeout)
         assert future.done()
         return future.result()
@@ -73,13 +91,13 @@ def ask_for_grasps(domain_id, namespace='/tactex', timeout=30.0):
 class HeldRun:
     """`tactex explore --hold` of a short box run in its own session; ``stop()`` kills what is left of it."""
 
-    def __init__(self, tmp_path, domain_id, timeout=180.0):
+    def __init__(self, tmp_path, domain_id, *options, timeout=180.0):
         self.bag, self.summary_path = tmp_path / 'bag', tmp_path / 'summary.json'
         self.started = time.monotonic()
         self.cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', 'box',
                                      '--sim-time', str(SIM_TIME), '--seed', '2', '--bag', str(self.bag),
                                      '--summary', str(self.summary_path), '--domain-id', str(domain_id), '--hold',
-                                     '--no-progress'], env=ENV, cwd=REPO, stdout=subprocess.PIPE,
+                                     '--no-progress', *options], env=ENV, cwd=REPO, stdout=subprocess.PIPE,
                                     stderr=subprocess.PIPE, text=True, start_new_session=True)
         self.lines = queue.Queue()
         threading.Thread(target=self._read, daemon=True).start()
@@ -124,14 +142,15 @@ class HeldRun:
     lambda cli: os.killpg(cli.pid, signal.SIGTERM),  # ... or its whole group
 ], ids=['ctrl-c', 'sigterm', 'sigterm-to-group'])
 def test_a_held_graph_in_the_chosen_domain_answers_on_its_final_point_set_until_stopped(
-        tmp_path, stop, processes_of_session):
+        tmp_path, stop, processes_of_session, model_database):
     domain_id = free_domain()
-    run = HeldRun(tmp_path, domain_id)
+    run = HeldRun(tmp_path, domain_id, '--recog-db', str(model_database))
     assert f'ROS_DOMAIN_ID={domain_id}' in run.output[-1] and '/tactex/get_grasp_affordances' in run.output[-1]
     try:
         time.sleep(2.0)  # held: the graph stays up after its exploration
         assert run.cli.poll() is None
-        response = ask_for_grasps(domain_id)
+        response = ask(domain_id, GetGraspAffordances, 'get_grasp_affordances')
+        recognized = ask(domain_id, Recognize, 'recognize')
         stop(run.cli)
         stopped = time.monotonic()
         code, out, err = run.finish()
@@ -146,14 +165,16 @@ def test_a_held_graph_in_the_chosen_domain_answers_on_its_final_point_set_until_
     # start to stop without the time held (at least the 2 s above): up to the "graph up" line, then the stop
     assert summary['total_wall_time_s'] < (run.held - run.started) + (run.exited - stopped) + 1.0
     points, last_clock = bag_contents(run.bag)
-    assert response.success
-    assert response.point_count == summary['contacts'] == points > 0
+    assert response.success and recognized.success, recognized.message
+    assert response.point_count == recognized.point_count == summary['contacts'] == points > 0
+    assert recognized.label in ('box', 'sphere')
     assert last_clock <= SIM_TIME + 0.05  # no step while held (the pipelined sim is one step ahead)
 
 
 @pytest.mark.timeout(300)
 def test_a_node_that_dies_while_held_stops_the_graph_and_the_summary_is_still_written(tmp_path):
     run = HeldRun(tmp_path, free_domain())
+    assert '/tactex/recognize (no --recog-db)' in run.output[-1]
     try:
         grasp = [node for node in psutil.Process(run.cli.pid).children()
                  if 'tactex_grasp.grasp_node' in ' '.join(node.cmdline())]
@@ -179,6 +200,15 @@ def test_a_domain_another_run_holds_is_refused_naming_it(run_tactex, tmp_path):
 def test_a_domain_id_out_of_range_is_a_usage_error(run_tactex):
     result = run_tactex('explore', '--domain-id', '150', timeout=60)
     assert result.returncode == 2 and '--domain-id' in result.stderr and '150' in result.stderr
+
+
+def test_a_model_database_that_is_not_one_is_refused_naming_it(run_tactex, tmp_path):
+    (tmp_path / 'db.json').write_text('{"format": "something else"}')
+    for path in (tmp_path / 'missing.json', tmp_path / 'db.json'):
+        result = run_tactex('explore', '--recog-db', str(path), '--bag', str(tmp_path / 'bag'), timeout=60)
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2 and len(lines) == 1 and str(path) in lines[0], result.stderr
+    assert not (tmp_path / 'bag').exists()
 
 
 @pytest.mark.timeout(300)

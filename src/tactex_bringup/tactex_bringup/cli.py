@@ -51,6 +51,9 @@ def build_parser():
     explore.add_argument('--domain-id', type=arguments.domain_id, metavar='N',
                          help='run the graph in ROS_DOMAIN_ID N, for your own nodes to join (default: a free '
                               'private domain, so that concurrent runs never meet)')
+    explore.add_argument('--recog-db', metavar='FILE',
+                         help='model database (tactex recog learn) of the recognition node, for its recognize '
+                              'service')
     explore.add_argument('--hold', action='store_true',
                          help='after the exploration keep the graph up, its services answering on the final point '
                               'set, until Ctrl-C or SIGTERM (then exit 0)')
@@ -138,11 +141,16 @@ def _explore(args, console):
         arguments.require_output_file(args.summary, '--summary')
     if args.foxglove:
         arguments.require_free_port(args.foxglove, '--foxglove')
+    extra = {}
+    if args.recog_db:
+        from tactex_recog.recognition import ModelDatabase
+        ModelDatabase.load(args.recog_db)  # a missing or malformed database fails now, in one line naming it
+        extra['recognition'] = {'database_path': str(Path(args.recog_db).resolve())}
     options = ExploreOptions(object=args.object, size=args.size, sim_time=args.sim_time, seed=args.seed,
                              bag=args.bag, summary=args.summary, realtime=args.realtime, strategy=args.strategy,
                              viewpoints=args.viewpoints, skin=args.skin, namespace=args.namespace,
                              params_file=args.params_file, discovery_range=args.discovery.upper(),
-                             domain_id=args.domain_id, foxglove_port=args.foxglove)
+                             domain_id=args.domain_id, foxglove_port=args.foxglove, extra=extra)
     progress = Progress(TextColumn('[bold]exploring'), BarColumn(), TextColumn('{task.fields[status]}'),
                         TimeElapsedColumn(), console=console, transient=True, disable=args.no_progress)
     state = {'task': None, 'samples': None, 'scored': None, 'coverage': 0.0}
@@ -165,7 +173,7 @@ def _explore(args, console):
     def hold(run, summary):
         progress.stop()
         _print_summary(console, summary, run.bag_path)
-        _hold_graph(run, options.namespace, console)
+        _hold_graph(run, options.namespace, console, recognizes=bool(args.recog_db))
 
     with progress:
         summary = run_exploration(options, on_progress, hold if args.hold else None)
@@ -188,15 +196,18 @@ def _print_summary(console, summary, bag):
     console.print(table)
 
 
-def _hold_graph(run, namespace, console):
-    """Keep the graph of ``run`` up until Ctrl-C or SIGTERM; a node that dies meanwhile ends it (GraphError)."""
+def _hold_graph(run, namespace, console, recognizes):
+    """Keep the graph of ``run`` up until Ctrl-C or SIGTERM; a node that dies meanwhile ends it (GraphError).
+    ``recognizes``: the recognition node has a model database (without one, ``recognize`` refuses requests)."""
     from tactex_bringup.orchestrator import GraphError, SERVICES
     stop = []
     previous = signal.signal(signal.SIGTERM, lambda _signum, _frame: stop.append(True))
     try:
         prefix = namespace.rstrip('/')
-        console.print(f'graph up: ROS_DOMAIN_ID={run.domain_id}, services '
-                      f'{", ".join(f"{prefix}/{name}" for name in SERVICES)}; Ctrl-C stops it', soft_wrap=True)
+        services = [f'{prefix}/{name}' + ('' if recognizes or name != 'recognize' else ' (no --recog-db)')
+                    for name in SERVICES]
+        console.print(f'graph up: ROS_DOMAIN_ID={run.domain_id}, services {", ".join(services)}; the bag is '
+                      'final; Ctrl-C stops it', soft_wrap=True)
         while not stop:
             try:
                 run.spin(0.2)

@@ -8,6 +8,8 @@ the run's ROS domain, leased so that concurrent runs never see each other: a fre
 from dataclasses import dataclass, field
 import datetime
 import json
+import math
+import numbers
 import os
 from pathlib import Path
 import shutil
@@ -19,9 +21,11 @@ import numpy as np
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionClient
+from rclpy.exceptions import InvalidNamespaceException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_namespace import validate_namespace
 from sensor_msgs.msg import PointCloud2
 import yaml
 
@@ -32,6 +36,7 @@ from tactex_common.conversions import cloud_from_msg, ns_from_time
 from tactex_common.domains import check_domain_id, DomainLease, DomainTaken, ros_environment
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
+from tactex_field.exploration import STRATEGIES
 from tactex_field.potential_field import ObjectEstimate
 from tactex_interfaces.action import Explore
 from tactex_interfaces.msg import ExplorationStatus
@@ -78,6 +83,41 @@ class ExploreOptions:
     startup_timeout: float = 60.0
     foxglove_port: int = 0     # 0: no live view
     extra: dict = field(default_factory=dict)   # extra node parameters: {node: {name: value}}
+
+    def __post_init__(self):
+        """Refuse a bad option before any node starts: ValueError naming it."""
+        def number(value):
+            return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+        def integer(value):
+            return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+        def namespace(value):
+            try:
+                return isinstance(value, str) and value.startswith('/') and validate_namespace(value)
+            except InvalidNamespaceException:
+                return False
+
+        checks = (
+            ('sim_time', number(self.sim_time) and self.sim_time > 0, 'a positive number of seconds'),
+            ('size', self.size is None or (number(self.size) and self.size > 0), 'None or a positive number of metres'),
+            ('seed', integer(self.seed) and 0 <= self.seed < 2**31, 'an integer in [0, 2^31)'),
+            ('strategy', self.strategy in STRATEGIES, f'one of {", ".join(STRATEGIES)}'),
+            ('viewpoints', integer(self.viewpoints) and 1 <= self.viewpoints <= len(VIEWPOINT_YAWS),
+             f'an integer in [1, {len(VIEWPOINT_YAWS)}]'),
+            ('namespace', namespace(self.namespace), "an absolute ROS namespace such as '/tactex'"),
+            ('discovery_range', self.discovery_range in ('LOCALHOST', 'SUBNET'), "'LOCALHOST' or 'SUBNET'"),
+            ('startup_timeout', number(self.startup_timeout) and self.startup_timeout > 0, 'a positive number'),
+            ('foxglove_port', integer(self.foxglove_port) and 0 <= self.foxglove_port <= 65535,
+             'a TCP port, or 0 for none'),
+            ('extra', isinstance(self.extra, dict) and all(isinstance(v, dict) for v in self.extra.values()),
+             '{node: {parameter: value}}'),
+        )
+        for name, valid, expected in checks:
+            if not valid:
+                raise ValueError(f'ExploreOptions.{name} must be {expected}, got {getattr(self, name)!r}')
+        if self.domain_id is not None:
+            check_domain_id(self.domain_id)
 
 
 def repository_root():
@@ -270,7 +310,7 @@ class Run:
                 raise GraphError(str(error)) from None
         else:
             try:
-                self.lease = DomainLease(first=check_domain_id(chosen), last=chosen)
+                self.lease = DomainLease(first=chosen, last=chosen)
             except DomainTaken as error:  # the caller asked for a domain another run holds
                 raise ValueError(str(error)) from None
         env = ros_environment(self.lease.domain_id, self.options.discovery_range)
@@ -364,6 +404,11 @@ class Run:
             self.spin(0.05)
         return result, wall, node_cpu
 
+    def stop_recording(self):
+        """Stop the recorder, which finalises the bag; the rest of the graph stays up, unrecorded."""
+        stop_all([p for p in self.processes if p.name == 'recorder'], grace=30.0)
+        self.processes = [p for p in self.processes if p.name != 'recorder']
+
     def close(self):
         """Stop every process (the recorder finalises its bag), release the domain, keep the logs in the bag."""
         # The graph first, then the recorder, which may need a while under load to write the bag's summary.
@@ -428,7 +473,8 @@ def run_exploration(options, progress=None, hold=None):
     """Run one exploration end to end and return its summary (also written to the bag and --summary).
 
     ``hold(run, summary)``, when given, is called after the exploration with the graph still up (the summary
-    without the bag's figures yet): its services answer on the final point set until ``hold`` returns. ``hold``
+    without the bag's figures yet) and the bag final: its services answer on the final point set until ``hold``
+    returns, and what the held graph is sent (a replayed bag, a further goal) stays out of the bag. ``hold``
     should call ``run.spin(timeout)`` while it waits, which raises GraphError when a node dies. Whatever ``hold``
     raises is raised after the summary is written.
     """
@@ -439,6 +485,7 @@ def run_exploration(options, progress=None, hold=None):
         result, wall, node_cpu = run.explore(progress)
         summary = summarize(run, result, wall, node_cpu)
         if hold is not None:
+            run.stop_recording()
             hold_began = time.monotonic()
             try:
                 hold(run, summary)

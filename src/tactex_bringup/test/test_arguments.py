@@ -55,3 +55,24 @@ def test_a_run_summary_that_is_missing_broken_or_incomplete_is_named(tmp_path):
             read_summary(tmp_path, SCENE_KEYS)
     path.write_text(json.dumps({key: 1 for key in SCENE_KEYS}))
     assert set(read_summary(tmp_path, SCENE_KEYS)) == set(SCENE_KEYS)
+
+
+def test_domain_ids_outside_what_a_run_may_use_are_refused():
+    assert arguments.domain_id('0') == 0 and arguments.domain_id('101') == 101
+    for bad in ('-1', '102'):
+        with pytest.raises(argparse.ArgumentTypeError, match=f'got {bad}'):
+            arguments.domain_id(bad)
+
+
+@pytest.mark.parametrize('options, named', [
+    ({'sim_time': -1.0}, 'sim_time'), ({'sim_time': float('nan')}, 'sim_time'), ({'size': 0.0}, 'size'),
+    ({'seed': 'x'}, 'seed'), ({'seed': 2**31}, 'seed'), ({'strategy': 'foo'}, 'strategy'),
+    ({'viewpoints': 5}, 'viewpoints'), ({'namespace': 'tactex'}, 'namespace'), ({'namespace': '/a b'}, 'namespace'),
+    ({'discovery_range': 'localhost'}, 'discovery_range'), ({'foxglove_port': 70000}, 'foxglove_port'),
+    ({'extra': {'sim': 1}}, 'extra'), ({'domain_id': 150}, 'ROS_DOMAIN_ID'),
+])
+def test_explore_options_refuse_a_bad_value_naming_it_before_any_node_starts(options, named):
+    from tactex_bringup.orchestrator import ExploreOptions
+    ExploreOptions(object='box', sim_time=3.0, seed=2, size=0.1, domain_id=7, viewpoints=1)  # valid
+    with pytest.raises(ValueError, match=named):
+        ExploreOptions(**options)

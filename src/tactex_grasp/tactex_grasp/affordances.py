@@ -69,21 +69,28 @@ PARAMETER_NAMES = tuple(f.name for f in fields(GraspParameters) if f.name != 'ap
 _INTEGER_PARAMETERS = ('neighbour_count', 'min_face_points')
 
 
+MAX_NEIGHBOUR_COUNT = 256  # the neighbour graph holds points x count entries: a bound keeps a request's memory sane
+
+
 def check_parameters(params):
     """Return a message naming the first nonsensical parameter, or '' when all make sense."""
     for name in PARAMETER_NAMES:
         value = getattr(params, name)
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             return f"parameter '{name}' must be a finite number, got {value!r}"
+    for name, least, most in (('min_face_points', 3, math.inf), ('neighbour_count', 1, MAX_NEIGHBOUR_COUNT)):
+        value = getattr(params, name)
+        if not least <= value <= most or value != int(value):
+            bound = f'>= {least}' if most == math.inf else f'in [{least}, {most}]'
+            return f"parameter '{name}' must be an integer {bound}, got {value!r}"
+    for name in PARAMETER_NAMES:
+        value = getattr(params, name)
         if value < 0 or (value == 0 and name not in ('min_axis_tilt', 'min_overlap_area', 'min_face_area',
                                                       'min_width', 'outline_radius', 'centre_weight')):
             return f"parameter '{name}' must be {'> 0' if value == 0 else '>= 0'}, got {value!r}"
     for angle in ('max_normal_angle', 'max_parallel_angle', 'min_axis_tilt'):
         if getattr(params, angle) > math.pi / 2:
             return f"parameter '{angle}' must be at most pi/2 rad, got {getattr(params, angle)!r}"
-    for name, least in (('min_face_points', 3), ('neighbour_count', 1)):
-        if getattr(params, name) < least or getattr(params, name) != int(getattr(params, name)):
-            return f"parameter '{name}' must be an integer >= {least}, got {getattr(params, name)!r}"
     if params.min_face_area > params.max_face_area:
         return f"'min_face_area' ({params.min_face_area}) exceeds 'max_face_area' ({params.max_face_area})"
     if params.min_width >= params.max_width:

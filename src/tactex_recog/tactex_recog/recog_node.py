@@ -30,6 +30,9 @@ class RecognitionNode(Node):
         super().__init__('recognition')
         self._min_points = declare(self, 'min_points', 30, 'Fewest contacts a request may carry.',
                                    minimum=11, maximum=100000)
+        # The fits and Poisson's octree grow with the points, and the node answers one request at a time.
+        self._max_points = declare(self, 'max_points', 50000, 'Most contacts a request may carry.',
+                                   minimum=100, maximum=10000000)
         self._poisson = PoissonConfig(
             depth=declare(self, 'poisson_depth', 6, 'Octree depth of the Poisson reconstruction.',
                           minimum=3, maximum=10),
@@ -74,7 +77,7 @@ class RecognitionNode(Node):
                 raise ValueError('the request has no cloud and no contact_cloud has been received')
             cloud = self._latest
         points, normals, _, _ = cloud_from_msg(cloud)
-        points, normals = check_oriented_points(points, normals, self._min_points)
+        points, normals = check_oriented_points(points, normals, self._min_points, self._max_points)
         return cloud.header, points, normals
 
     def _fit(self, request, response):

@@ -59,13 +59,16 @@ class PoissonConfig:
             raise ValueError(f'prior_samples must be in [100, 100000], got {self.prior_samples}')
 
 
-def check_oriented_points(points, normals, minimum):
-    """Return (points, unit normals) as float arrays or raise ValueError saying what is wrong."""
+def check_oriented_points(points, normals, minimum, maximum=None):
+    """Return (points, unit normals) as float arrays or raise ValueError saying what is wrong; at least
+    ``minimum`` points and, when given, at most ``maximum``."""
     points, normals = np.asarray(points, dtype=float), np.asarray(normals, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape:
         raise ValueError(f'points and normals must both be N×3, got {points.shape} and {normals.shape}')
     if len(points) < minimum:
         raise ValueError(f'need at least {minimum} points, got {len(points)}')
+    if maximum is not None and len(points) > maximum:
+        raise ValueError(f'at most {maximum} points per request (parameter max_points), got {len(points)}')
     if not (np.all(np.isfinite(points)) and np.all(np.isfinite(normals))):
         raise ValueError('points or normals contain NaN or infinite values')
     length = np.linalg.norm(normals, axis=1, keepdims=True)

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from tactex_recog.reconstruction import PoissonConfig, chamfer_distance, poisson_surface, shape_prior_samples
+from tactex_recog.reconstruction import (PoissonConfig, chamfer_distance, check_oriented_points, poisson_surface,
+                                         shape_prior_samples)
 from tactex_recog.superquadric import fit_superquadric
 
 
@@ -71,3 +72,7 @@ def test_poisson_rejects_bad_input(rng, synthetic):
     # One place repeated (open3d's Poisson would kill the process on it, not raise).
     with pytest.raises(ValueError, match='identical'):
         poisson_surface(np.zeros((60, 3)), normals[:60])
+    # A request's size is bounded where the service asks it to be (its max_points).
+    assert len(check_oriented_points(points, normals, 30, maximum=len(points))[0]) == len(points)
+    with pytest.raises(ValueError, match=f'at most 50 points per request .parameter max_points., got {len(points)}'):
+        check_oriented_points(points, normals, 30, maximum=50)

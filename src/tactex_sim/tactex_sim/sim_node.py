@@ -142,7 +142,8 @@ class SimNode(Node):
         if self._step > 0 and waited > self._command_timeout and self._stall_reported != self._step:
             self._stall_reported = self._step
             self.get_logger().warn(f'no joint_commands for step {self._step} ({self._stamp().sec}.'
-                                   f'{self._stamp().nanosec:09d} s) after {waited:.1f} s wall time; holding')
+                                   f'{self._stamp().nanosec:09d} s) after {waited:.1f} s wall time; holding (no '
+                                   'exploration running, or a node of the loop stalled)')
 
     def destroy_node(self):
         """Disconnect PyBullet before the node goes."""
