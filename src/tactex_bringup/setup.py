@@ -9,6 +9,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        # the default parameters (a link to the checkout's config/tactex.yaml) for installs that are not editable
+        ('share/' + package_name + '/config', ['config/tactex.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
