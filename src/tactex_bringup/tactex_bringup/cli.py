@@ -211,8 +211,8 @@ def _hold_graph(run, namespace, console, recognizes):
         while not stop:
             try:
                 run.spin(0.2)
-            except GraphError:
-                if not stop:  # the nodes got the SIGTERM too (sent to the process group): that is a stop
+            except GraphError:  # after a SIGTERM to the process group the nodes end too: still a stop
+                if not stop:
                     raise
     except KeyboardInterrupt:
         pass
