@@ -11,14 +11,13 @@ import sys
 import threading
 import time
 
-import trimesh
-
 import numpy as np
 import psutil
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+import trimesh
 
 from tactex_bringup.bag_io import read_messages_rosbags
 from tactex_common.conversions import ns_from_time
@@ -168,7 +167,7 @@ def test_a_held_graph_in_the_chosen_domain_answers_on_its_final_point_set_until_
     assert response.success and recognized.success, recognized.message
     assert response.point_count == recognized.point_count == summary['contacts'] == points > 0
     assert recognized.label in ('box', 'sphere')
-    assert last_clock <= SIM_TIME + 0.05  # no step while held (the pipelined sim is one step ahead)
+    assert last_clock <= SIM_TIME + 0.05  # the bag ends with the exploration (its last step or the next)
 
 
 @pytest.mark.timeout(300)
