@@ -2,8 +2,8 @@
 
     .venv/bin/python examples/explore_and_grasp.py [--object box] [--sim-time 60] [--seed 1] [--top 3]
 
-``run_exploration`` starts every node in a ROS domain of its own (``run.domain_id``), explores, and calls ``hold``
-with the graph still up; the graph stops and the bag is finalised when ``hold`` returns. Here ``hold`` starts a
+``run_exploration`` starts every node in a ROS domain of its own (``run.domain_id``), explores, finalises the bag
+and calls ``hold`` with the rest of the graph still up; the graph stops when ``hold`` returns. Here ``hold`` starts a
 node of ours in that domain and calls ``get_grasp_affordances`` with an empty request, which ranks the graph's
 latest ``contact_cloud``: the final oriented point set of the exploration.
 """

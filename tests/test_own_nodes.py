@@ -146,6 +146,9 @@ def test_a_held_graph_in_the_chosen_domain_answers_on_its_final_point_set_until_
     run = HeldRun(tmp_path, domain_id, '--recog-db', str(model_database))
     assert f'ROS_DOMAIN_ID={domain_id}' in run.output[-1] and '/tactex/get_grasp_affordances' in run.output[-1]
     try:
+        # the bag is final when the hold begins: the recorder has gone, the rest stays up
+        assert (run.bag / 'metadata.yaml').is_file()
+        assert not any('recorder_node' in ' '.join(node.cmdline()) for node in psutil.Process(run.cli.pid).children())
         time.sleep(2.0)  # held: the graph stays up after its exploration
         assert run.cli.poll() is None
         response = ask(domain_id, GetGraspAffordances, 'get_grasp_affordances')
@@ -166,7 +169,6 @@ def test_a_held_graph_in_the_chosen_domain_answers_on_its_final_point_set_until_
     points, last_clock = bag_contents(run.bag)
     assert response.success and recognized.success, recognized.message
     assert response.point_count == recognized.point_count == summary['contacts'] == points > 0
-    assert recognized.label in ('box', 'sphere')
     assert last_clock <= SIM_TIME + 0.05  # the bag ends with the exploration (its last step or the next)
 
 

@@ -110,14 +110,19 @@ class ExploreOptions:
             ('startup_timeout', number(self.startup_timeout) and self.startup_timeout > 0, 'a positive number'),
             ('foxglove_port', integer(self.foxglove_port) and 0 <= self.foxglove_port <= 65535,
              'a TCP port, or 0 for none'),
-            ('extra', isinstance(self.extra, dict) and all(isinstance(v, dict) for v in self.extra.values()),
-             '{node: {parameter: value}}'),
+            ('extra', isinstance(self.extra, dict) and all(
+                node in dict(NODES) and isinstance(values, dict) for node, values in self.extra.items()),
+             f'{{node: {{parameter: value}}}} for nodes of {", ".join(name for name, _ in NODES)}'),
         )
         for name, valid, expected in checks:
             if not valid:
                 raise ValueError(f'ExploreOptions.{name} must be {expected}, got {getattr(self, name)!r}')
+        # numpy's numbers pass the checks; plain ones go into the parameter files and the summary's JSON
+        self.sim_time, self.startup_timeout = float(self.sim_time), float(self.startup_timeout)
+        self.size = None if self.size is None else float(self.size)
+        self.seed, self.viewpoints, self.foxglove_port = int(self.seed), int(self.viewpoints), int(self.foxglove_port)
         if self.domain_id is not None:
-            check_domain_id(self.domain_id)
+            self.domain_id = check_domain_id(self.domain_id)
 
 
 def repository_root():
@@ -404,10 +409,18 @@ class Run:
             self.spin(0.05)
         return result, wall, node_cpu
 
-    def stop_recording(self):
-        """Stop the recorder, which finalises the bag; the rest of the graph stays up, unrecorded."""
-        stop_all([p for p in self.processes if p.name == 'recorder'], grace=30.0)
+    def stop_recording(self, settle=0.5):
+        """Stop the recorder, which finalises the bag; the rest of the graph stays up, unrecorded. The graph is
+        spun for ``settle`` seconds first, so that what it last published reaches the recorder."""
+        settled = time.monotonic() + settle
+        while time.monotonic() < settled:
+            self.spin(0.05)
+        recorder = [p for p in self.processes if p.name == 'recorder']
         self.processes = [p for p in self.processes if p.name != 'recorder']
+        code = stop_all(recorder, grace=30.0).get('recorder')
+        if code not in (0, None):
+            raise GraphError(f'the recorder exited with code {code} while finalising the bag:\n'
+                             f'{recorder[0].tail()}')
 
     def close(self):
         """Stop every process (the recorder finalises its bag), release the domain, keep the logs in the bag."""
@@ -485,9 +498,9 @@ def run_exploration(options, progress=None, hold=None):
         result, wall, node_cpu = run.explore(progress)
         summary = summarize(run, result, wall, node_cpu)
         if hold is not None:
-            run.stop_recording()
             hold_began = time.monotonic()
             try:
+                run.stop_recording()
                 hold(run, summary)
             except BaseException as error:  # the exploration's summary is written first, then it is raised
                 hold_error = error

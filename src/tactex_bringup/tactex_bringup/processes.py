@@ -71,7 +71,8 @@ class NodeProcess:
 
     def tail(self, lines=8):
         """The last lines of the node's log."""
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         text = self.log_path.read_text(errors='replace').splitlines()
         return '\n'.join(text[-lines:])
 

@@ -73,6 +73,20 @@ def test_domain_ids_outside_what_a_run_may_use_are_refused():
 ])
 def test_explore_options_refuse_a_bad_value_naming_it_before_any_node_starts(options, named):
     from tactex_bringup.orchestrator import ExploreOptions
-    ExploreOptions(object='box', sim_time=3.0, seed=2, size=0.1, domain_id=7, viewpoints=1)  # valid
     with pytest.raises(ValueError, match=named):
         ExploreOptions(**options)
+
+
+def test_explore_options_take_numbers_of_any_kind_and_keep_plain_ones():
+    import numpy as np
+
+    from tactex_bringup.orchestrator import ExploreOptions
+    options = ExploreOptions(object='box', sim_time=np.int64(3), seed=np.int64(2), size=1, domain_id=np.int32(7),
+                             viewpoints=np.int8(1), namespace='/', foxglove_port=0,
+                             extra={'recognition': {'max_points': 100}})
+    assert (options.sim_time, options.seed, options.size, options.domain_id, options.viewpoints) == (3.0, 2, 1.0, 7, 1)
+    assert [type(v) for v in (options.sim_time, options.seed, options.size, options.domain_id)] == \
+        [float, int, float, int]
+    json.dumps(options.seed)  # the summary's JSON takes it
+    with pytest.raises(ValueError, match='extra'):  # a node the graph does not have
+        ExploreOptions(extra={'recogniton': {'max_points': 100}})

@@ -5,6 +5,7 @@ never see each other's topics.
 """
 
 import fcntl
+import numbers
 import os
 from pathlib import Path
 import sys
@@ -19,10 +20,10 @@ class DomainTaken(RuntimeError):
 
 
 def check_domain_id(value):
-    """Return ``value`` as a ROS_DOMAIN_ID a run may use, or raise ValueError naming it."""
-    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_DOMAIN_ID:
+    """Return ``value`` as a ROS_DOMAIN_ID (an int) a run may use, or raise ValueError naming it."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not 0 <= value <= MAX_DOMAIN_ID:
         raise ValueError(f'ROS_DOMAIN_ID must be an integer in [0, {MAX_DOMAIN_ID}], got {value!r}')
-    return value
+    return int(value)
 
 
 class DomainLease:

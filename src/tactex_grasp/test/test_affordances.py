@@ -107,7 +107,8 @@ def test_overrides_and_parameter_checks():
     assert 'neighbour_radius' in check_parameters(GraspParameters(neighbour_radius=-1.0))
     assert 'min_face_points' in check_parameters(with_overrides(GraspParameters(), ['min_face_points'], [2.5]))
     # a count says what it must be whichever way it is wrong; a huge one would size the neighbour graph
-    for bad in (-3.0, 0.0, 2.5, 1e12):
+    assert check_parameters(with_overrides(GraspParameters(), ['neighbour_count'], [256])) == ''
+    for bad in (-3.0, 0.0, 2.5, 257, 1e12):
         assert check_parameters(with_overrides(GraspParameters(), ['neighbour_count'], [bad])).startswith(
             "parameter 'neighbour_count' must be an integer in [1, 256], got ")
     assert 'max_parallel_angle' in check_parameters(GraspParameters(max_parallel_angle=float('nan')))

@@ -33,6 +33,9 @@ class RecognitionNode(Node):
         # The fits and Poisson's octree grow with the points, and the node answers one request at a time.
         self._max_points = declare(self, 'max_points', 50000, 'Most contacts a request may carry.',
                                    minimum=100, maximum=10000000)
+        if self._min_points > self._max_points:
+            raise ValueError(f"parameter 'min_points' ({self._min_points}) exceeds 'max_points' "
+                             f'({self._max_points}): every request would be refused')
         self._poisson = PoissonConfig(
             depth=declare(self, 'poisson_depth', 6, 'Octree depth of the Poisson reconstruction.',
                           minimum=3, maximum=10),
