@@ -22,6 +22,7 @@ import trimesh
 from tactex_bringup.bag_io import read_messages_rosbags
 from tactex_common.conversions import ns_from_time
 from tactex_common.domains import DomainLease, DomainTaken, MAX_DOMAIN_ID
+from tactex_common.testing import call
 from tactex_interfaces.srv import GetGraspAffordances, Recognize
 from tactex_recog.recognition import ModelDatabase, tactile_model
 
@@ -77,10 +78,7 @@ def ask(domain_id, service_type, name, namespace='/tactex', timeout=30.0):
     try:
         client = node.create_client(service_type, name)
         assert client.wait_for_service(timeout_sec=timeout)
-        future = client.call_async(service_type.Request())
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-        assert future.done()
-        return future.result()
+        return call(executor, client, service_type.Request(), timeout)
     finally:
         executor.shutdown()
         node.destroy_node()
