@@ -278,23 +278,48 @@ def solo_figures(runs_dir, object_name, seed, params_file=None, skin=True, log=p
     return solo, solo_cpu, physics, ratios
 
 
+def median_of_repeats(repeats):
+    """The median, figure by figure, of solo_figures results: (factors, CPU ms per step, physics or None,
+    ratios). Each ratio is the median of the repeats' own ratios, since a repeat's runs share its minute's
+    machine speed."""
+    def medians(dicts):
+        keys = dict.fromkeys(key for d in dicts for key in d)
+        return {key: _median([d.get(key) for d in dicts]) for key in keys}
+    solo = medians([factors for factors, _, _, _ in repeats])
+    cpu = {label: medians([cpu.get(label, {}) for _, cpu, _, _ in repeats]) for label in ('strict', 'pipelined')}
+    replays = [physics for _, _, physics, _ in repeats if physics]
+    physics = medians(replays) if replays else None
+    ratios = {key: value for key, value in medians([ratios for _, _, _, ratios in repeats]).items()
+              if value is not None}
+    return solo, cpu, physics, ratios
+
+
 def run_real_time_benchmark(out_dir='bench/results', object_name='receiver', seed=1, log=print, params_file=None,
-                            skin=True):
+                            skin=True, repeats=3):
     """The real-time part of the benchmark alone (minutes, not an hour): the solo runs and the physics alone,
-    written to ``out_dir``/real_time.json and .md; returns the ratios."""
+    ``repeats`` times in a row because this machine's speed drifts from minute to minute; the medians and every
+    repeat are written to ``out_dir``/real_time.json and .md. Returns the median ratios."""
     out_dir, runs_dir = _result_directories(out_dir)
-    solo, solo_cpu, physics, ratios = solo_figures(runs_dir, object_name, seed, params_file, skin, log)
+    trials = [solo_figures(runs_dir, object_name, seed, params_file, skin, log) for _ in range(repeats)]
+    solo, solo_cpu, physics, ratios = median_of_repeats(trials)
     measured = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
     (out_dir / 'real_time.json').write_text(json.dumps(
         {'measured': measured, 'object': object_label(object_name), 'seed': seed,
-         'params_file': params_file and str(params_file),
-         'skin': skin, 'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu, 'solo_physics': physics,
-         'ratios': ratios}, indent=1))
+         'params_file': params_file and str(params_file), 'skin': skin, 'repeats': repeats,
+         'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu, 'solo_physics': physics,
+         'ratios': ratios,
+         'each_repeat': [{'solo_real_time_factor': f, 'solo_cpu_ms_per_step': c, 'solo_physics': p, 'ratios': r}
+                         for f, c, p, r in trials]}, indent=1))
     variant = _variant(params_file, skin)
     lines = ['# Real-time factor benchmark', '', *([f'Variant: {variant}.', ''] if variant else []),
-             f'Measured {measured} on {os.cpu_count()} cores, nothing else running.', '',
+             f'Measured {measured} on {os.cpu_count()} cores, nothing else running; every figure is the median of '
+             f'{repeats} repeats in a row.', '',
              *solo_lines(object_label(object_name), seed, solo, solo_cpu, physics),
-             '', '## Ratios', '', *[f'- {k}: {v:.3f}' for k, v in ratios.items()]]
+             '', '## Ratios', '', *[f'- {k}: {v:.3f}' for k, v in ratios.items()],
+             '', '## Each repeat', '',
+             *[f"- {n}: strict {f['strict']}, pipelined {f['pipelined']}, physics alone "
+               + (f"{p['physics_ms_per_step']:.2f} ms per control step" if p else '—')
+               for n, (f, _, p, _) in enumerate(trials, 1)]]
     (out_dir / 'real_time.md').write_text('\n'.join(lines) + '\n')
     return ratios
 

@@ -83,6 +83,8 @@ def build_parser():
     real_time.add_argument('--seed', type=arguments.seed, default=1)
     real_time.add_argument('--out', default='bench/results')
     real_time.add_argument('--params-file', help='node parameters (default config/tactex.yaml)')
+    real_time.add_argument('--repeats', type=arguments.positive_int, default=3,
+                           help='measure this many times in a row and report the medians (default 3)')
     real_time.add_argument('--skin', action=argparse.BooleanOptionalAction, default=True,
                            help='the skinned hand (default; --no-skin: the plain hand)')
     real_time.set_defaults(handler=_bench_real_time)
@@ -125,7 +127,7 @@ def _bench_real_time(args, console):
     if args.params_file and not Path(args.params_file).is_file():
         raise ValueError(f'--params-file {args.params_file}: no such file')
     ratios = run_real_time_benchmark(args.out, args.object, args.seed, log=console.print,
-                                     params_file=args.params_file, skin=args.skin)
+                                     params_file=args.params_file, skin=args.skin, repeats=args.repeats)
     for key, value in ratios.items():
         console.print(f'{key}: {value:.3f}')
     console.print(f'results in {args.out}/real_time.md')

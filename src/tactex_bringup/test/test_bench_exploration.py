@@ -84,20 +84,38 @@ def test_a_run_that_never_reaches_95_percent_counts_as_the_latest_in_the_t95_med
     assert table['box/dpf']['t_95_s'] is None and table['box/dpf']['efficiency'] is None
 
 
-def test_the_real_time_benchmark_writes_the_solo_runs_and_the_physics_alone(tmp_path, monkeypatch):
+def test_the_real_time_benchmark_writes_the_medians_of_its_repeats_and_each_repeat(tmp_path, monkeypatch):
+    pipelined_factors = iter([3.0, 6.0, 4.0])  # the machine's speed drifts from repeat to repeat
+
     def fake_run_one(object_name, strategy, seed, sim_time, runs_dir, params_file, tag, skin):
         pipelined = yaml.safe_load(params_file.read_text())['/**/sim']['ros__parameters']['pipelined']
-        return {'real_time_factor': 3.0 if pipelined else 2.0, 'cpu_ms_per_step': {'sim': 6.0}}
+        return {'real_time_factor': next(pipelined_factors) if pipelined else 2.0,
+                'cpu_ms_per_step': {'sim': 6.0}}
 
     replayed = []
     monkeypatch.setattr(bench_exploration, 'run_one', fake_run_one)
     monkeypatch.setattr(bench_exploration, 'physics_baseline', lambda bag: replayed.append(bag) or {
         'steps': 1500, 'physics_ms_per_step': 5.0, 'real_time_factor': 8.0, 'max_state_error': 0.0})
-    ratios = bench_exploration.run_real_time_benchmark(tmp_path / 'results', 'receiver', 2, log=lambda *_: None)
-    assert replayed == [tmp_path / 'runs' / 'receiver-dpf+refine-seed2-solo-pipelined']
-    assert ratios == {'real-time factor alone, pipelined / strict lockstep': 1.5,
-                      'real-time factor alone, pipelined / physics alone': 3.0 / 8.0}
+    ratios = bench_exploration.run_real_time_benchmark(tmp_path / 'results', 'receiver', 2, log=lambda *_: None,
+                                                       repeats=3)
+    assert replayed == [tmp_path / 'runs' / 'receiver-dpf+refine-seed2-solo-pipelined'] * 3
+    assert ratios == {'real-time factor alone, pipelined / strict lockstep': 2.0,
+                      'real-time factor alone, pipelined / physics alone': 4.0 / 8.0}
     saved = json.loads((tmp_path / 'results' / 'real_time.json').read_text())
-    assert saved['solo_real_time_factor'] == {'strict': 2.0, 'pipelined': 3.0} and saved['ratios'] == ratios
+    assert saved['solo_real_time_factor'] == {'strict': 2.0, 'pipelined': 4.0} and saved['ratios'] == ratios
+    assert [r['solo_real_time_factor']['pipelined'] for r in saved['each_repeat']] == [3.0, 6.0, 4.0]
     text = (tmp_path / 'results' / 'real_time.md').read_text()
-    assert '5.00 ms per control step, real-time factor 8.00' in text and 'pipelined / physics alone: 0.375' in text
+    assert '5.00 ms per control step, real-time factor 8.00' in text and 'pipelined / physics alone: 0.500' in text
+    assert 'median of 3 repeats' in text and '- 2: strict 2.0, pipelined 6.0' in text
+
+
+def test_the_median_of_repeats_skips_a_repeat_without_a_figure():
+    repeats = [({'strict': 2.0, 'pipelined': 3.0}, {'strict': {'sim': 6.0}, 'pipelined': {'sim': 5.0}}, None,
+                {'real-time factor alone, pipelined / strict lockstep': 1.5}),
+               ({'strict': None, 'pipelined': 5.0}, {'strict': {}, 'pipelined': {'sim': 7.0}},
+                {'physics_ms_per_step': 4.0, 'real_time_factor': 10.0}, {})]
+    solo, cpu, physics, ratios = bench_exploration.median_of_repeats(repeats)
+    assert solo == {'strict': 2.0, 'pipelined': 4.0}
+    assert cpu == {'strict': {'sim': 6.0}, 'pipelined': {'sim': 6.0}}
+    assert physics == {'physics_ms_per_step': 4.0, 'real_time_factor': 10.0}
+    assert ratios == {'real-time factor alone, pipelined / strict lockstep': 1.5}
