@@ -280,8 +280,8 @@ def solo_figures(runs_dir, object_name, seed, params_file=None, skin=True, log=p
 
 def median_of_repeats(repeats):
     """The median, figure by figure, of solo_figures results: (factors, CPU ms per step, physics or None,
-    ratios). Each ratio is the median of the repeats' own ratios, since a repeat's runs share its minute's
-    machine speed."""
+    ratios); the replays' largest joint state error. Each ratio is the median of the repeats' own ratios, since a
+    repeat's runs share its minute's machine speed."""
     def medians(dicts):
         keys = dict.fromkeys(key for d in dicts for key in d)
         return {key: _median([d.get(key) for d in dicts]) for key in keys}
@@ -289,6 +289,8 @@ def median_of_repeats(repeats):
     cpu = {label: medians([cpu.get(label, {}) for _, cpu, _, _ in repeats]) for label in ('strict', 'pipelined')}
     replays = [physics for _, _, physics, _ in repeats if physics]
     physics = medians(replays) if replays else None
+    if physics:  # the worst replay's error, not a typical one: any error means a replay was not exact
+        physics['max_state_error'] = max(replay['max_state_error'] for replay in replays)
     ratios = {key: value for key, value in medians([ratios for _, _, _, ratios in repeats]).items()
               if value is not None}
     return solo, cpu, physics, ratios

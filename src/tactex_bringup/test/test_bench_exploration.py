@@ -113,9 +113,11 @@ def test_the_median_of_repeats_skips_a_repeat_without_a_figure():
     repeats = [({'strict': 2.0, 'pipelined': 3.0}, {'strict': {'sim': 6.0}, 'pipelined': {'sim': 5.0}}, None,
                 {'real-time factor alone, pipelined / strict lockstep': 1.5}),
                ({'strict': None, 'pipelined': 5.0}, {'strict': {}, 'pipelined': {'sim': 7.0}},
-                {'physics_ms_per_step': 4.0, 'real_time_factor': 10.0}, {})]
+                {'physics_ms_per_step': 4.0, 'real_time_factor': 10.0, 'max_state_error': 0.0}, {}),
+               ({'strict': None, 'pipelined': 4.5}, {'strict': {}, 'pipelined': {'sim': 6.5}},
+                {'physics_ms_per_step': 6.0, 'real_time_factor': 6.0, 'max_state_error': 1e-3}, {})]
     solo, cpu, physics, ratios = bench_exploration.median_of_repeats(repeats)
-    assert solo == {'strict': 2.0, 'pipelined': 4.0}
-    assert cpu == {'strict': {'sim': 6.0}, 'pipelined': {'sim': 6.0}}
-    assert physics == {'physics_ms_per_step': 4.0, 'real_time_factor': 10.0}
+    assert solo == {'strict': 2.0, 'pipelined': 4.5}
+    assert cpu == {'strict': {'sim': 6.0}, 'pipelined': {'sim': 6.5}}
+    assert physics == {'physics_ms_per_step': 5.0, 'real_time_factor': 8.0, 'max_state_error': 1e-3}
     assert ratios == {'real-time factor alone, pipelined / strict lockstep': 1.5}
