@@ -62,7 +62,11 @@ class SimNode(Node):
             'contact_breaking_threshold': declare(
                 self, 'contact_breaking_threshold', defaults.contact_breaking_threshold,
                 "Bullet's contactBreakingThreshold: contact points are kept up to this factor times the smaller "
-                "body's bounding radius apart (relative).", minimum=1e-4, maximum=0.1)}
+                "body's bounding radius apart (relative).", minimum=1e-4, maximum=0.1),
+            'contact_surface_tolerance': declare(
+                self, 'contact_surface_tolerance', defaults.contact_surface_tolerance,
+                "A contact point whose object-side point lies farther than this off the object's collision surface "
+                '(a physics engine artefact) is not reported [m]; 0: every point.', minimum=0.0, maximum=0.1)}
         self._command_timeout = declare(self, 'command_timeout', 2.0,
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)

@@ -49,13 +49,20 @@ class PhysicsConfig:
     # physics 18 % cheaper, coverage at 60 s 0.87 instead of 0.77 (README, Contact threshold). Bullet holds it
     # in one global variable: every world of a process gets the last one set.
     contact_breaking_threshold: float = 0.01
+    # Now and then Bullet reports a contact with a concave triangle mesh whose object-side point lies off the
+    # mesh: on the receiver 6 of 17480 points in 60 s, 5-27 mm off under presses of 3-290 N, while every other
+    # point lies on it (99.9th percentile 0.0 mm; none off the convex hulls). Such a phantom is no contact of the
+    # world the sim stands for, so the sensors never feel it (its force still acts on the hand): a point farther
+    # than this from the collision surface is not reported [m]; 0 reports every point.
+    contact_surface_tolerance: float = 0.001
 
 
 # The sim node's parameter of each PhysicsConfig field: the field's own name but for the hand's friction.
 PHYSICS_PARAMETERS = {'time_step': 'time_step', 'substeps': 'substeps', 'gravity': 'gravity',
                       'hand_friction': 'sensor_friction', 'object_friction': 'object_friction',
                       'solver_iterations': 'solver_iterations', 'object_collision': 'object_collision',
-                      'collision_faces': 'collision_faces', 'contact_breaking_threshold': 'contact_breaking_threshold'}
+                      'collision_faces': 'collision_faces', 'contact_breaking_threshold': 'contact_breaking_threshold',
+                      'contact_surface_tolerance': 'contact_surface_tolerance'}
 
 
 def physics_config(parameters):
@@ -90,6 +97,23 @@ def decimated_mesh(mesh_path, faces, directory):
     return str(path)
 
 
+def collision_surface(mesh_path, scale, position, orientation_xyzw, concave):
+    """An open3d RaycastingScene of the object's collision surface in the world frame: the (decimated) triangle
+    mesh at ``mesh_path`` when ``concave``, else its convex hull, as Bullet collides it."""
+    mesh = trimesh.load(mesh_path, force='mesh')
+    mesh.apply_scale(scale)
+    if not concave:
+        mesh = mesh.convex_hull
+    x, y, z, w = orientation_xyzw
+    pose = trimesh.transformations.quaternion_matrix([w, x, y, z])
+    pose[:3, 3] = position
+    mesh.apply_transform(pose)
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, dtype=np.float32)),
+                        o3d.core.Tensor(np.asarray(mesh.faces, dtype=np.uint32)))
+    return scene
+
+
 class HandSimulation:
     """The hand, the object and one fixed-step physics world."""
 
@@ -100,6 +124,8 @@ class HandSimulation:
         self._collision_dir = tempfile.TemporaryDirectory(prefix='tactex-collision-')
         collision_mesh = (decimated_mesh(object_mesh, config.collision_faces, self._collision_dir.name) if concave
                           else object_mesh)
+        self._surface = (collision_surface(collision_mesh, object_scale, object_position, object_orientation, concave)
+                         if config.contact_surface_tolerance > 0 else None)
         self._client = BulletClient(connection_mode=pybullet.DIRECT)
         client = self._client
         client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
@@ -173,6 +199,10 @@ class HandSimulation:
         """
         points = [p for p in self._client.getContactPoints(bodyA=self.hand, bodyB=self.object)
                   if p[3] in self._sensor_id_of_link]
+        if points and self._surface is not None:  # drop Bullet's phantoms (PhysicsConfig.contact_surface_tolerance)
+            off_surface = self._surface.compute_distance(
+                o3d.core.Tensor(np.array([p[6] for p in points], dtype=np.float32))).numpy()
+            points = [p for p, distance in zip(points, off_surface) if distance <= self.config.contact_surface_tolerance]
         links = [p[3] for p in points]
         touching = sorted(set(links))
         poses = dict(zip(touching, self._client.getLinkStates(self.hand, touching))) if touching else {}

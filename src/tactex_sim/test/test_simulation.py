@@ -11,7 +11,7 @@ import trimesh
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
 from tactex_sim.sensor_model import read_sensors, sensors_from_urdf
-from tactex_sim.simulation import (HandSimulation, Lockstep, PhysicsConfig, decimated_mesh,
+from tactex_sim.simulation import (HandSimulation, Lockstep, PhysicsConfig, collision_surface, decimated_mesh,
                                    object_collision_is_concave)
 
 
@@ -46,6 +46,65 @@ def test_fingertip_contacts_on_the_box_lie_on_its_top(mode, touch_box_top):
     contacts, top = touch_box_top(PhysicsConfig(object_collision=mode))
     heights = contacts['position_on_object'][:, 2]
     np.testing.assert_allclose(heights, top, atol=2e-4)
+
+
+@pytest.mark.parametrize('tolerance, reported', [(0.001, 'the real points'), (0.0, 'every point')])
+def test_a_contact_point_off_the_collision_surface_is_not_reported(tolerance, reported):
+    """Bullet's phantom contacts (PhysicsConfig.contact_surface_tolerance): a copy of a real contact point with its
+    object-side point moved 5 mm off the box is dropped, the real ones are kept; tolerance 0 keeps it too."""
+    box = resolve_object('box')
+    top = box.position[2] + 0.025
+    sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation,
+                         {'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02},
+                         PhysicsConfig(contact_surface_tolerance=tolerance))
+    try:
+        velocities = np.zeros(len(sim.joint_names))
+        velocities[sim.joint_names.index('arm_z')] = -0.02
+        for _ in range(100):
+            sim.command(velocities)
+            sim.step()
+            if len(sim.sensor_contacts()['sensor']):
+                break
+        real = [p for p in sim._client.getContactPoints(bodyA=sim.hand, bodyB=sim.object)
+                if p[3] in sim._sensor_id_of_link]
+        assert real, 'the hand never touched the box'
+        phantom = list(real[0])
+        phantom[6] = (phantom[6][0], phantom[6][1], phantom[6][2] + 0.005)
+        sim._client.getContactPoints = lambda **_: tuple(real) + (tuple(phantom),)
+        contacts = sim.sensor_contacts()
+    finally:
+        sim.close()
+    expected = len(real) if reported == 'the real points' else len(real) + 1
+    assert len(contacts['sensor']) == expected
+    np.testing.assert_allclose(contacts['position_on_object'][:len(real), 2], top, atol=2e-4)
+
+
+def test_the_collision_surface_is_the_object_posed_and_scaled_as_bullet_collides_it(tmp_path):
+    """Distances to collision_surface: zero on a turned, scaled box's faces, the offset above its top; the concave
+    receiver's decimation lies on it; a concave shape is the mesh, a convex one its hull."""
+    import open3d as o3d
+    box = resolve_object('box')
+    turn = (0.0, 0.0, np.sin(np.pi / 8), np.cos(np.pi / 8))  # 45 degrees about z, x y z w
+    surface = collision_surface(box.mesh_path, 2.0, (0.1, 0.2, 0.3), turn, concave=False)
+    mesh = trimesh.load(box.mesh_path, force='mesh')
+    mesh.apply_scale(2.0)
+    pose = trimesh.transformations.quaternion_matrix([turn[3], *turn[:3]])
+    pose[:3, 3] = (0.1, 0.2, 0.3)
+    mesh.apply_transform(pose)
+    samples, _ = trimesh.sample.sample_surface(mesh, 500, seed=0)
+    top = np.array([[0.1, 0.2, mesh.bounds[1, 2] + 0.004]])
+
+    def distance(scene, points):
+        return scene.compute_distance(o3d.core.Tensor(np.asarray(points, dtype=np.float32))).numpy()
+    assert np.max(distance(surface, samples)) < 1e-5
+    np.testing.assert_allclose(distance(surface, top), 0.004, atol=1e-5)
+    receiver = resolve_object('receiver')
+    decimated = decimated_mesh(receiver.mesh_path, 600, tmp_path)
+    on_it, _ = trimesh.sample.sample_surface(trimesh.load(decimated, force='mesh'), 500, seed=0)
+    concave = collision_surface(decimated, 1.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), concave=True)
+    hull = collision_surface(decimated, 1.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), concave=False)
+    assert np.max(distance(concave, on_it)) < 1e-5
+    assert np.max(distance(hull, on_it)) > 1e-3  # the receiver's hollows lie inside its hull
 
 
 @pytest.mark.parametrize('pipelined', [False, True])
