@@ -49,11 +49,12 @@ class PhysicsConfig:
     # physics 18 % cheaper, coverage at 60 s 0.87 instead of 0.77 (README, Contact threshold). Bullet holds it
     # in one global variable: every world of a process gets the last one set.
     contact_breaking_threshold: float = 0.01
-    # Now and then Bullet reports a contact with a concave triangle mesh whose object-side point lies off the
-    # mesh: on the receiver 6 of 17480 points in 60 s, 5-27 mm off under presses of 3-290 N, while every other
-    # point lies on it (99.9th percentile 0.0 mm; none off the convex hulls). Such a phantom is no contact of the
-    # world the sim stands for, so the sensors never feel it (its force still acts on the hand): a point farther
-    # than this from the collision surface is not reported [m]; 0 reports every point.
+    # Now and then Bullet reports a contact whose object-side point lies off the object: on the receiver's
+    # triangle mesh 6 of 34790 sensor points in 60 s, 5-27 mm off under presses of 3-290 N, while every other
+    # point lies on it (99.9th percentile 0.0 mm); rarer on a convex hull (none of 43122 in 90 s on the box, but
+    # 8 of the benchmark's 27 box, cylinder and sphere runs changed with the filter). Such a phantom is no contact
+    # of the world the sim stands for, so the sensors never feel it (its force still acts on the hand): a point
+    # farther than this from the collision surface is not reported [m]; 0 reports every point.
     contact_surface_tolerance: float = 0.001
 
 
