@@ -22,7 +22,7 @@
     collision_faces: 600      # a concave collision mesh is decimated to this many triangles (0: never)
     contact_breaking_threshold: 0.01  # relative to body size (Bullet's default: 0.02; README, Contact threshold)
     contact_surface_tolerance: 0.001  # [m] a contact point this far off the object's surface is Bullet's phantom,
-                                      # not reported (README, Physics); 0: every point
+                                      # not reported (README, Physics); 0.0: every point
     command_timeout: 2.0      # wall seconds before a missing command is reported
     pipelined: true           # step under command k while the graph computes k+1 (a 40 ms actuation delay;
                               # with the skinned hand no coverage lost, RTF x1.5; README, Lockstep); false: in turn

@@ -280,49 +280,65 @@ def solo_figures(runs_dir, object_name, seed, params_file=None, skin=True, log=p
 
 def median_of_repeats(repeats):
     """The median, figure by figure, of solo_figures results: (factors, CPU ms per step, physics or None,
-    ratios); the replays' largest joint state error. Each ratio is the median of the repeats' own ratios, since a
-    repeat's runs share its minute's machine speed."""
+    ratios). Each ratio is the median of the repeats' own ratios, since a repeat's runs share its minute's
+    machine speed; the physics' joint state error is the largest of the replays' and its real-time factor the
+    control period over the median time per step. An odd number of repeats gives figures one repeat measured."""
     def medians(dicts):
         keys = dict.fromkeys(key for d in dicts for key in d)
         return {key: _median([d.get(key) for d in dicts]) for key in keys}
     solo = medians([factors for factors, _, _, _ in repeats])
-    cpu = {label: medians([cpu.get(label, {}) for _, cpu, _, _ in repeats]) for label in ('strict', 'pipelined')}
-    replays = [physics for _, _, physics, _ in repeats if physics]
-    physics = medians(replays) if replays else None
-    if physics:  # the worst replay's error, not a typical one: any error means a replay was not exact
-        physics['max_state_error'] = max(replay['max_state_error'] for replay in replays)
-    ratios = {key: value for key, value in medians([ratios for _, _, _, ratios in repeats]).items()
-              if value is not None}
+    cpu = {label: medians([per_node.get(label, {}) for _, per_node, _, _ in repeats])
+           for label in ('strict', 'pipelined')}
+    replays = [replay for _, _, replay, _ in repeats if replay]
+    physics = None
+    if replays:
+        per_step = _median([replay['physics_ms_per_step'] for replay in replays])
+        period_ms = replays[0]['physics_ms_per_step'] * replays[0]['real_time_factor']
+        physics = {'steps': replays[0]['steps'], 'physics_ms_per_step': per_step,
+                   'real_time_factor': period_ms / per_step,
+                   'max_state_error': max(replay['max_state_error'] for replay in replays)}
+    ratios = {key: value for key, value in medians([own for _, _, _, own in repeats]).items() if value is not None}
     return solo, cpu, physics, ratios
+
+
+def _figure(value):
+    return '—' if value is None else f'{value:.2f}'
 
 
 def run_real_time_benchmark(out_dir='bench/results', object_name='receiver', seed=1, log=print, params_file=None,
                             skin=True, repeats=3):
     """The real-time part of the benchmark alone (minutes, not an hour): the solo runs and the physics alone,
-    ``repeats`` times in a row because this machine's speed drifts from minute to minute; the medians and every
-    repeat are written to ``out_dir``/real_time.json and .md. Returns the median ratios."""
+    ``repeats`` times in a row because this machine's speed drifts from minute to minute, written by
+    write_real_time_results; the last repeat's runs stay in the runs directory. Returns the median ratios."""
     out_dir, runs_dir = _result_directories(out_dir)
     trials = [solo_figures(runs_dir, object_name, seed, params_file, skin, log) for _ in range(repeats)]
-    solo, solo_cpu, physics, ratios = median_of_repeats(trials)
     measured = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
-    (out_dir / 'real_time.json').write_text(json.dumps(
-        {'measured': measured, 'object': object_label(object_name), 'seed': seed,
-         'params_file': params_file and str(params_file), 'skin': skin, 'repeats': repeats,
+    return write_real_time_results(out_dir, trials, measured, object_label(object_name), seed, params_file, skin)
+
+
+def write_real_time_results(out_dir, trials, measured, label, seed, params_file=None, skin=True):
+    """Write the medians (median_of_repeats) of ``trials`` (solo_figures results) and every one of them to
+    ``out_dir``/real_time.json and .md; returns the median ratios."""
+    solo, solo_cpu, physics, ratios = median_of_repeats(trials)
+    (Path(out_dir) / 'real_time.json').write_text(json.dumps(
+        {'measured': measured, 'object': label, 'seed': seed,
+         'params_file': params_file and str(params_file), 'skin': skin, 'repeats': len(trials),
          'solo_real_time_factor': solo, 'solo_cpu_ms_per_step': solo_cpu, 'solo_physics': physics,
          'ratios': ratios,
          'each_repeat': [{'solo_real_time_factor': f, 'solo_cpu_ms_per_step': c, 'solo_physics': p, 'ratios': r}
                          for f, c, p, r in trials]}, indent=1))
     variant = _variant(params_file, skin)
     lines = ['# Real-time factor benchmark', '', *([f'Variant: {variant}.', ''] if variant else []),
-             f'Measured {measured} on {os.cpu_count()} cores, nothing else running; every figure is the median of '
-             f'{repeats} repeats in a row.', '',
-             *solo_lines(object_label(object_name), seed, solo, solo_cpu, physics),
-             '', '## Ratios', '', *[f'- {k}: {v:.3f}' for k, v in ratios.items()],
+             f'Measured {measured} on {os.cpu_count()} cores, nothing else running; {len(trials)} repeats in a '
+             'row, each figure their median (the joint state error: the largest).', '',
+             *solo_lines(label, seed, solo, solo_cpu, physics),
+             '', "## Ratios (the median of each repeat's own ratio)", '',
+             *[f'- {k}: {v:.3f}' for k, v in ratios.items()],
              '', '## Each repeat', '',
-             *[f"- {n}: strict {f['strict']}, pipelined {f['pipelined']}, physics alone "
+             *[f"- {n}: strict {_figure(f['strict'])}, pipelined {_figure(f['pipelined'])}, physics alone "
                + (f"{p['physics_ms_per_step']:.2f} ms per control step" if p else '—')
                for n, (f, _, p, _) in enumerate(trials, 1)]]
-    (out_dir / 'real_time.md').write_text('\n'.join(lines) + '\n')
+    (Path(out_dir) / 'real_time.md').write_text('\n'.join(lines) + '\n')
     return ratios
 
 

@@ -85,11 +85,13 @@ def test_a_run_that_never_reaches_95_percent_counts_as_the_latest_in_the_t95_med
 
 
 def test_the_real_time_benchmark_writes_the_medians_of_its_repeats_and_each_repeat(tmp_path, monkeypatch):
-    pipelined_factors = iter([3.0, 6.0, 4.0])  # the machine's speed drifts from repeat to repeat
+    # The machine's speed drifts from repeat to repeat: ratios per repeat 1.5 / 1.5 / 4.0 (median 1.5), where
+    # the ratio of the medians would be 4.0 / 2.0.
+    pipelined_factors, strict_factors = iter([3.0, 6.0, 4.0]), iter([2.0, 4.0, 1.0])
 
     def fake_run_one(object_name, strategy, seed, sim_time, runs_dir, params_file, tag, skin):
         pipelined = yaml.safe_load(params_file.read_text())['/**/sim']['ros__parameters']['pipelined']
-        return {'real_time_factor': next(pipelined_factors) if pipelined else 2.0,
+        return {'real_time_factor': next(pipelined_factors if pipelined else strict_factors),
                 'cpu_ms_per_step': {'sim': 6.0}}
 
     replayed = []
@@ -99,25 +101,26 @@ def test_the_real_time_benchmark_writes_the_medians_of_its_repeats_and_each_repe
     ratios = bench_exploration.run_real_time_benchmark(tmp_path / 'results', 'receiver', 2, log=lambda *_: None,
                                                        repeats=3)
     assert replayed == [tmp_path / 'runs' / 'receiver-dpf+refine-seed2-solo-pipelined'] * 3
-    assert ratios == {'real-time factor alone, pipelined / strict lockstep': 2.0,
+    assert ratios == {'real-time factor alone, pipelined / strict lockstep': 1.5,
                       'real-time factor alone, pipelined / physics alone': 4.0 / 8.0}
     saved = json.loads((tmp_path / 'results' / 'real_time.json').read_text())
     assert saved['solo_real_time_factor'] == {'strict': 2.0, 'pipelined': 4.0} and saved['ratios'] == ratios
     assert [r['solo_real_time_factor']['pipelined'] for r in saved['each_repeat']] == [3.0, 6.0, 4.0]
     text = (tmp_path / 'results' / 'real_time.md').read_text()
     assert '5.00 ms per control step, real-time factor 8.00' in text and 'pipelined / physics alone: 0.500' in text
-    assert 'median of 3 repeats' in text and '- 2: strict 2.0, pipelined 6.0' in text
+    assert '3 repeats in a row' in text and '- 2: strict 4.00, pipelined 6.00' in text
 
 
 def test_the_median_of_repeats_skips_a_repeat_without_a_figure():
     repeats = [({'strict': 2.0, 'pipelined': 3.0}, {'strict': {'sim': 6.0}, 'pipelined': {'sim': 5.0}}, None,
                 {'real-time factor alone, pipelined / strict lockstep': 1.5}),
                ({'strict': None, 'pipelined': 5.0}, {'strict': {}, 'pipelined': {'sim': 7.0}},
-                {'physics_ms_per_step': 4.0, 'real_time_factor': 10.0, 'max_state_error': 0.0}, {}),
+                {'steps': 1500, 'physics_ms_per_step': 4.0, 'real_time_factor': 10.0, 'max_state_error': 0.0}, {}),
                ({'strict': None, 'pipelined': 4.5}, {'strict': {}, 'pipelined': {'sim': 6.5}},
-                {'physics_ms_per_step': 6.0, 'real_time_factor': 6.0, 'max_state_error': 1e-3}, {})]
+                {'steps': 1500, 'physics_ms_per_step': 6.0, 'real_time_factor': 40.0 / 6.0, 'max_state_error': 1e-3},
+                {})]
     solo, cpu, physics, ratios = bench_exploration.median_of_repeats(repeats)
     assert solo == {'strict': 2.0, 'pipelined': 4.5}
     assert cpu == {'strict': {'sim': 6.0}, 'pipelined': {'sim': 6.5}}
-    assert physics == {'physics_ms_per_step': 5.0, 'real_time_factor': 8.0, 'max_state_error': 1e-3}
+    assert physics == {'steps': 1500, 'physics_ms_per_step': 5.0, 'real_time_factor': 8.0, 'max_state_error': 1e-3}
     assert ratios == {'real-time factor alone, pipelined / strict lockstep': 1.5}

@@ -100,7 +100,9 @@ def decimated_mesh(mesh_path, faces, directory):
 
 def collision_surface(mesh_path, scale, position, orientation_xyzw, concave):
     """An open3d RaycastingScene of the object's collision surface in the world frame: the (decimated) triangle
-    mesh at ``mesh_path`` when ``concave``, else its convex hull, as Bullet collides it."""
+    mesh at ``mesh_path`` when ``concave``, else its convex hull, as Bullet collides it. Bullet takes one hull per
+    shape of an OBJ file ('o'/'g'), this the hull of the whole file: the same for the built-in objects (one shape
+    each), but an OBJ of several shapes forced to 'convex' needs ``contact_surface_tolerance`` 0."""
     mesh = trimesh.load(mesh_path, force='mesh')
     mesh.apply_scale(scale)
     if not concave:
