@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 import subprocess
 
+import pytest
 import yaml
 
 from tactex_bringup import bench_exploration
@@ -52,6 +53,17 @@ def test_a_missing_or_foreign_parameter_file_is_refused_before_any_run(tmp_path,
     for path in (missing, foreign, broken):
         assert main(['bench', 'exploration', '--params-file', str(path)]) == 2
         assert str(path) in capsys.readouterr().err
+
+
+def test_bench_rtf_passes_its_repeats_on_and_refuses_a_count_below_one(tmp_path, monkeypatch, capsys):
+    calls = []
+    monkeypatch.setattr(bench_exploration, 'run_real_time_benchmark',
+                        lambda *args, **kwargs: calls.append(kwargs) or {})
+    assert main(['bench', 'rtf', '--repeats', '5', '--out', str(tmp_path)]) == 0
+    assert calls[0]['repeats'] == 5
+    with pytest.raises(SystemExit) as refused:
+        main(['bench', 'rtf', '--repeats', '0', '--out', str(tmp_path)])
+    assert refused.value.code == 2 and '--repeats' in capsys.readouterr().err and len(calls) == 1
 
 
 def test_the_solo_runs_set_the_lockstep_themselves_whatever_the_parameter_file_says(tmp_path, monkeypatch):
