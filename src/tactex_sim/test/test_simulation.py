@@ -79,13 +79,18 @@ def test_a_contact_point_off_the_collision_surface_is_not_reported(tolerance, re
     np.testing.assert_allclose(contacts['position_on_object'][:len(real), 2], top, atol=2e-4)
 
 
+def _distance(surface, points):
+    """Distances [m] of ``points`` to a collision_surface."""
+    import open3d as o3d
+    return surface.compute_distance(o3d.core.Tensor(np.asarray(points, dtype=np.float32))).numpy()
+
+
 @pytest.mark.parametrize('object_name', ['box', 'receiver'])
 def test_the_collision_surface_is_the_turned_scaled_object(object_name):
     """The simulator's collision surface of a turned, scaled object (the box as its hull, the receiver as its
     triangle mesh, undecimated here) is where SceneObject.world_mesh, the metrics' placement (scipy, x y z w), puts
     the object: its surface samples lie on it, and on the box points 1 mm out along the normals 1 mm off it."""
     import dataclasses
-    import open3d as o3d
     turn = (0.2, -0.3, 0.4, 0.842615)  # x y z w, about 65 degrees about a skew axis
     placed = dataclasses.replace(resolve_object(object_name), position=(2.0, 1.0, 3.0), orientation=turn)
     placed = dataclasses.replace(placed, scale=1.5 * placed.scale)
@@ -95,26 +100,19 @@ def test_the_collision_surface_is_the_turned_scaled_object(object_name):
     sim.close()
     mesh = placed.world_mesh()
     points, faces = trimesh.sample.sample_surface(mesh, 500, seed=0)
-
-    def distance(where):
-        return surface.compute_distance(o3d.core.Tensor(np.asarray(where, dtype=np.float32))).numpy()
-    assert np.max(distance(points)) < 2e-5
+    assert np.max(_distance(surface, points)) < 2e-5
     if mesh.is_convex:  # the box (its hull is itself); the receiver's thin parts put other faces within 1 mm
-        np.testing.assert_allclose(distance(points + 0.001 * mesh.face_normals[faces]), 0.001, atol=5e-5)
+        np.testing.assert_allclose(_distance(surface, points + 0.001 * mesh.face_normals[faces]), 0.001, atol=5e-5)
 
 
 def test_a_concave_collision_surface_keeps_the_hollows_its_hull_would_close(tmp_path):
     """collision_surface is the mesh itself when concave and its convex hull otherwise."""
-    import open3d as o3d
     decimated = decimated_mesh(resolve_object('receiver').mesh_path, 600, tmp_path)
     on_it, _ = trimesh.sample.sample_surface(trimesh.load(decimated, force='mesh'), 500, seed=0)
     concave = collision_surface(decimated, 1.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), concave=True)
     hull = collision_surface(decimated, 1.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), concave=False)
-
-    def distance(scene, points):
-        return scene.compute_distance(o3d.core.Tensor(np.asarray(points, dtype=np.float32))).numpy()
-    assert np.max(distance(concave, on_it)) < 1e-5
-    assert np.max(distance(hull, on_it)) > 1e-3  # the receiver's hollows lie inside its hull
+    assert np.max(_distance(concave, on_it)) < 1e-5
+    assert np.max(_distance(hull, on_it)) > 1e-3  # the receiver's hollows lie inside its hull
 
 
 @pytest.mark.parametrize('pipelined', [False, True])
