@@ -58,7 +58,7 @@ class SceneObject:
         """Return the ground-truth mesh in world coordinates (for evaluation only)."""
         mesh = _load_mesh(self.mesh_path)
         mesh.apply_scale(self.scale)
-        mesh.apply_transform(_pose_matrix(self.position, self.orientation))
+        mesh.apply_transform(pose_matrix(self.position, self.orientation))
         return mesh
 
     def bounding_box(self) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
@@ -216,7 +216,8 @@ def _write_atomically(target: Path, text: str) -> None:
         raise
 
 
-def _pose_matrix(position, orientation) -> np.ndarray:
+def pose_matrix(position, orientation) -> np.ndarray:
+    """The 4x4 world transform of a position and an x y z w quaternion (PyBullet's order)."""
     matrix = np.eye(4)
     matrix[:3, :3] = Rotation.from_quat(orientation).as_matrix()
     matrix[:3, 3] = position

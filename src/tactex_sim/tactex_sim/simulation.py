@@ -23,6 +23,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 import trimesh
 
+from tactex_sim.objects import pose_matrix
 from tactex_sim.sensor_model import sensors_from_urdf
 
 OBJECT_COLLISIONS = ('auto', 'concave', 'convex')
@@ -107,10 +108,7 @@ def collision_surface(mesh_path, scale, position, orientation_xyzw, concave):
     mesh.apply_scale(scale)
     if not concave:
         mesh = mesh.convex_hull
-    x, y, z, w = orientation_xyzw
-    pose = trimesh.transformations.quaternion_matrix([w, x, y, z])
-    pose[:3, 3] = position
-    mesh.apply_transform(pose)
+    mesh.apply_transform(pose_matrix(position, orientation_xyzw))
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, dtype=np.float32)),
                         o3d.core.Tensor(np.asarray(mesh.faces, dtype=np.uint32)))

@@ -89,20 +89,24 @@ def _distance(surface, points):
 def test_the_collision_surface_is_the_turned_scaled_object(object_name):
     """The simulator's collision surface of a turned, scaled object (the box as its hull, the receiver as its
     triangle mesh, undecimated here) is where SceneObject.world_mesh, the metrics' placement (scipy, x y z w), puts
-    the object: its surface samples lie on it, and on the box points 1 mm out along the normals 1 mm off it."""
+    the object: its surface samples lie on it; on the box points 1 mm out along the normals lie 1 mm off it, and
+    Bullet's bounding box of the body is the hull's."""
     import dataclasses
     turn = (0.2, -0.3, 0.4, 0.842615)  # x y z w, about 65 degrees about a skew axis
     placed = dataclasses.replace(resolve_object(object_name), position=(2.0, 1.0, 3.0), orientation=turn)
     placed = dataclasses.replace(placed, scale=1.5 * placed.scale)
     sim = HandSimulation(default_urdf_path(), placed.mesh_path, placed.scale, placed.position, placed.orientation, {},
                          PhysicsConfig(gravity=0.0, collision_faces=0))
-    surface = sim._surface
+    surface, bullet_bounds = sim._surface, np.array(sim._client.getAABB(sim.object))
     sim.close()
     mesh = placed.world_mesh()
     points, faces = trimesh.sample.sample_surface(mesh, 500, seed=0)
     assert np.max(_distance(surface, points)) < 2e-5
     if mesh.is_convex:  # the box (its hull is itself); the receiver's thin parts put other faces within 1 mm
         np.testing.assert_allclose(_distance(surface, points + 0.001 * mesh.face_normals[faces]), 0.001, atol=5e-5)
+        # Bullet's own placement, independent of the shared pose_matrix: its bounding box pads the hull's by
+        # about 1.6 mm (a triangle mesh's is looser still, so only the hull is compared).
+        np.testing.assert_allclose(bullet_bounds, mesh.bounds, atol=2e-3)
 
 
 def test_a_concave_collision_surface_keeps_the_hollows_its_hull_would_close(tmp_path):
