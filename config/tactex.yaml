@@ -9,6 +9,8 @@
     estimate_size_noise: 0.1          # relative, per axis
     start_side_clearance: 0.015       # [m] the start posture's palm plane outside the estimated box side
     start_wrist_height: 0.22          # [m] its wrist above the box top: the relaxed fingertips 3 cm above
+    goal_resend_period: 5.0           # [s] an unanswered Explore goal is sent again after this long
+    goal_answer_timeout: 60.0         # [s] the run fails when no Explore goal is answered by then
 
 /**/sim:
   ros__parameters:

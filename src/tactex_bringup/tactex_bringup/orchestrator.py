@@ -219,6 +219,29 @@ def _run_parameters(options, scene, bag_path, estimate, placement):
     return {f'/**/{node}': {'ros__parameters': values} for node, values in params.items()}
 
 
+def send_goal_resending(client, goal, spin, feedback_callback=None, resend_after=5.0, timeout=30.0):
+    """Send ``goal`` on ``client`` and return the first answered goal handle, sending it again (under a new
+    goal id) every ``resend_after`` s until an answer comes; ``spin(period)`` processes callbacks meanwhile.
+
+    A goal sent the moment the server is discovered can stay unanswered: the server may not yet have matched
+    this client's response reader, and Fast DDS then drops the response (rclpy's server only logs 'Failed to
+    send goal response') and the goal never starts. Answers come in the order the goals were sent, so the
+    first one answered is the earliest the server took. Raises TimeoutError after ``timeout`` s unanswered.
+    """
+    futures = []
+    deadline = time.monotonic() + timeout
+    while True:
+        futures.append(client.send_goal_async(goal, feedback_callback=feedback_callback))
+        resend_at = min(deadline, time.monotonic() + resend_after)
+        while time.monotonic() < resend_at:
+            answered = [future for future in futures if future.done()]
+            if answered:
+                return answered[0].result()
+            spin(0.05)
+        if time.monotonic() >= deadline:
+            raise TimeoutError(f'{len(futures)} Explore goal requests went unanswered for {timeout:.0f} s')
+
+
 class _Monitor:
     """The orchestrator's ROS side: action client and the progress subscriptions."""
 
@@ -238,6 +261,12 @@ class _Monitor:
             wrist_height=declare(self.node, 'start_wrist_height', StartPlacement.wrist_height,
                                  'Start posture: the wrist this far above the estimated box top [m].',
                                  minimum=0.0, maximum=1.0))
+        self.goal_answer = (  # (resend_after, timeout) of send_goal_resending
+            declare(self.node, 'goal_resend_period', 5.0, 'An Explore goal not answered within this time [s] is '
+                    'sent again (Fast DDS can drop the answer to a goal sent right after discovery).',
+                    minimum=0.1, maximum=600.0),
+            declare(self.node, 'goal_answer_timeout', 60.0, 'The run fails when no Explore goal is answered within '
+                    'this time [s].', minimum=0.1, maximum=3600.0))
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.client = ActionClient(self.node, Explore, 'explore')
@@ -362,15 +391,6 @@ class Run:
                 raise GraphError(f"node '{process.name}' {how}; the graph was stopped. Last lines of its log:\n"
                                  f'{process.tail()}')
 
-    def wait(self, future, timeout=None):
-        """Spin until ``future`` is done."""
-        deadline = None if timeout is None else time.monotonic() + timeout
-        while not future.done():
-            self.spin(0.05)
-            if deadline is not None and time.monotonic() > deadline:
-                raise GraphError('timed out waiting for the exploration server')
-        return future.result()
-
     def explore(self, on_progress=None):
         """Send the Explore goal and wait for its result; ``on_progress(feedback, cloud)`` is called as it goes.
 
@@ -388,7 +408,11 @@ class Run:
         def feedback(msg):
             self.monitor.feedback = msg.feedback
 
-        handle = self.wait(self.monitor.client.send_goal_async(goal, feedback_callback=feedback), timeout=30.0)
+        try:
+            handle = send_goal_resending(self.monitor.client, goal, self.spin, feedback, *self.monitor.goal_answer)
+        except TimeoutError as error:
+            field = next(p for p in self.processes if p.name == 'field')
+            raise GraphError(f'the field did not answer: {error}. Last lines of its log:\n{field.tail()}') from None
         if not handle.accepted:
             raise GraphError('the field rejected the Explore goal')
         started = time.monotonic()
