@@ -15,6 +15,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from tactex_bringup.orchestrator import ExploreOptions, run_exploration
+from tactex_common.resend import resend_until_answered
 from tactex_interfaces.srv import GetGraspAffordances
 
 
@@ -26,14 +27,17 @@ class GraspClient(Node):
         self.client = self.create_client(GetGraspAffordances, 'get_grasp_affordances')
 
     def request(self, executor, max_results, timeout=30.0):
-        """Rank the graph's latest point set; return the service's response."""
+        """Rank the graph's latest point set; return the service's response.
+
+        The request is sent again every 10 s until answered: Fast DDS can drop the answer to a request sent the
+        moment a client has discovered the service (``tactex_common.resend``).
+        """
         if not self.client.wait_for_service(timeout_sec=timeout):
             raise RuntimeError('get_grasp_affordances is not available')
-        future = self.client.call_async(GetGraspAffordances.Request(max_results=max_results))
-        executor.spin_until_future_complete(future, timeout_sec=timeout)
-        if not future.done():
-            raise RuntimeError('get_grasp_affordances did not answer in time')
-        return future.result()
+        request = GetGraspAffordances.Request(max_results=max_results)
+        return resend_until_answered(lambda: self.client.call_async(request),
+                                     lambda period: executor.spin_once(timeout_sec=period), 10.0, timeout,
+                                     'get_grasp_affordances')
 
 
 def main():

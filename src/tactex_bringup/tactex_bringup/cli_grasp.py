@@ -36,7 +36,10 @@ def register(subparsers):
                         help='call the grasp service of a running graph instead of starting a node')
     grasps.add_argument('--namespace', type=arguments.namespace, default='/tactex',
                         help='namespace of the grasp node')
-    grasps.add_argument('--timeout', type=float, default=60.0, help='seconds to wait for the service')
+    grasps.add_argument('--timeout', type=arguments.positive, default=60.0, help='seconds to wait for the service')
+    grasps.add_argument('--resend-period', type=arguments.positive, default=10.0,
+                        help='seconds after which an unanswered request is sent again (Fast DDS can drop the '
+                             'answer to a request sent right after discovery)')
     grasps.set_defaults(handler=grasps_command)
     test = subparsers.add_parser('grasp-test', help='lift-test the best affordances of a bag in simulation')
     test.add_argument('bag', help='bag directory of an exploration')
@@ -85,14 +88,16 @@ def _affordance_records(response):
 
 
 # ---- grasps -------------------------------------------------------------------------------------------------
-def request_affordances(points, normals, max_results, namespace, live, timeout, log_dir):
-    """Call the grasp service with the point set; start a grasp node in a private domain unless ``live``."""
+def request_affordances(points, normals, max_results, namespace, live, timeout, log_dir, resend_period):
+    """Call the grasp service with the point set; start a grasp node in a private domain unless ``live``.
+    A request unanswered for ``resend_period`` s is sent again."""
     import rclpy
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Header
 
     from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
+    from tactex_common.resend import resend_until_answered
     from tactex_common.conversions import cloud_to_msg
     from tactex_common.domains import DomainLease, ros_environment
     from tactex_interfaces.srv import GetGraspAffordances
@@ -123,13 +128,18 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
         request = GetGraspAffordances.Request(
             cloud=cloud_to_msg(points, normals, np.zeros(count), np.zeros(count, dtype=int), Header(frame_id='world')),
             max_results=int(max_results))
-        future = client.call_async(request)
-        with sigint_held():
-            executor.spin_until_future_complete(future, timeout_sec=max(1.0, deadline - time.monotonic()))
-        if not future.done():
-            raise RuntimeError('the grasp service did not answer in time')
+
+        def spin(period):
+            with sigint_held():
+                executor.spin_once(timeout_sec=period)
+
+        try:
+            response = resend_until_answered(lambda: client.call_async(request), spin, resend_period,
+                                             max(1.0, deadline - time.monotonic()), 'grasp service')
+        except TimeoutError as error:
+            raise RuntimeError(f'the grasp service did not answer in time: {error}') from None
         executor.shutdown()
-        return future.result()
+        return response
     finally:
         if node is not None:
             node.destroy_node()
@@ -151,7 +161,7 @@ def grasps_command(args, console):
     with tempfile.TemporaryDirectory(prefix='tactex-grasps-') as log_dir:
         try:
             response = request_affordances(points, normals, args.top, args.namespace, args.live, args.timeout,
-                                           log_dir)
+                                           log_dir, args.resend_period)
         except RuntimeError as error:
             console.print(f'tactex grasps: {error}', style='red', highlight=False)
             return EXIT_FAILURE

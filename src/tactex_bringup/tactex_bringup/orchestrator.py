@@ -32,6 +32,7 @@ import yaml
 from tactex_bringup import bag_io, evaluation
 from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
 from tactex_bringup.recorder_node import READER_NAME as RECORDER_READER
+from tactex_common.resend import resend_until_answered
 from tactex_common.conversions import cloud_from_msg, ns_from_time
 from tactex_common.domains import check_domain_id, DomainLease, DomainTaken, ros_environment
 from tactex_common.parameters import declare
@@ -219,29 +220,6 @@ def _run_parameters(options, scene, bag_path, estimate, placement):
     return {f'/**/{node}': {'ros__parameters': values} for node, values in params.items()}
 
 
-def send_goal_resending(client, goal, spin, feedback_callback=None, resend_after=5.0, timeout=30.0):
-    """Send ``goal`` on ``client`` and return the first answered goal handle, sending it again (under a new
-    goal id) every ``resend_after`` s until an answer comes; ``spin(period)`` processes callbacks meanwhile.
-
-    A goal sent the moment the server is discovered can stay unanswered: the server may not yet have matched
-    this client's response reader, and Fast DDS then drops the response (rclpy's server only logs 'Failed to
-    send goal response') and the goal never starts. Answers come in the order the goals were sent, so the
-    first one answered is the earliest the server took. Raises TimeoutError after ``timeout`` s unanswered.
-    """
-    futures = []
-    deadline = time.monotonic() + timeout
-    while True:
-        futures.append(client.send_goal_async(goal, feedback_callback=feedback_callback))
-        resend_at = min(deadline, time.monotonic() + resend_after)
-        while time.monotonic() < resend_at:
-            answered = [future for future in futures if future.done()]
-            if answered:
-                return answered[0].result()
-            spin(0.05)
-        if time.monotonic() >= deadline:
-            raise TimeoutError(f'{len(futures)} Explore goal requests went unanswered for {timeout:.0f} s')
-
-
 class _Monitor:
     """The orchestrator's ROS side: action client and the progress subscriptions."""
 
@@ -261,7 +239,7 @@ class _Monitor:
             wrist_height=declare(self.node, 'start_wrist_height', StartPlacement.wrist_height,
                                  'Start posture: the wrist this far above the estimated box top [m].',
                                  minimum=0.0, maximum=1.0))
-        self.goal_answer = (  # (resend_after, timeout) of send_goal_resending
+        self.goal_answer = (  # (resend_after, timeout) of resend_until_answered
             declare(self.node, 'goal_resend_period', 5.0, 'An Explore goal not answered within this time [s] is '
                     'sent again (Fast DDS can drop the answer to a goal sent right after discovery).',
                     minimum=0.1, maximum=600.0),
@@ -408,8 +386,11 @@ class Run:
         def feedback(msg):
             self.monitor.feedback = msg.feedback
 
+        def send():
+            return self.monitor.client.send_goal_async(goal, feedback_callback=feedback)
+
         try:
-            handle = send_goal_resending(self.monitor.client, goal, self.spin, feedback, *self.monitor.goal_answer)
+            handle = resend_until_answered(send, self.spin, *self.monitor.goal_answer, 'Explore goal')
         except TimeoutError as error:
             field = next(p for p in self.processes if p.name == 'field')
             raise GraphError(f'the field did not answer: {error}. Last lines of its log:\n{field.tail()}') from None

@@ -16,6 +16,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from tactex_common.domains import DomainLease, ros_environment
+from tactex_common.resend import resend_until_answered
 
 
 @contextlib.contextmanager
@@ -64,10 +65,10 @@ def served_node(module, services, namespace='/t', ros_args=(), client_name='test
             log.close()
 
 
-def call(executor, client, request, timeout):
-    """Send ``request`` and spin ``executor`` until the response; raise TimeoutError after ``timeout`` s."""
-    future = client.call_async(request)
-    executor.spin_until_future_complete(future, timeout_sec=timeout)
-    if not future.done():
-        raise TimeoutError(f'no response from {client.srv_name} within {timeout} s')
-    return future.result()
+def call(executor, client, request, timeout, resend_after=10.0):
+    """Send ``request`` and spin ``executor`` until the response, sending it again every ``resend_after`` s
+    (the first answer of a fresh node can be lost, resend.py); raise TimeoutError after ``timeout`` s."""
+    def spin(period):
+        executor.spin_once(timeout_sec=period)
+
+    return resend_until_answered(lambda: client.call_async(request), spin, resend_after, timeout, client.srv_name)
