@@ -3,6 +3,7 @@
 import argparse
 import math
 
+import pytest
 from rich.console import Console
 
 from tactex_bringup import cli_grasp
@@ -20,6 +21,16 @@ def test_register_adds_both_commands_with_handlers():
     args = _parse(['grasp-test', 'some/bag', '--trials', '4'])
     assert args.handler is cli_grasp.grasp_test_command and args.trials == 4 and not args.no_fixture
     assert _parse(['grasp-test', 'some/bag', '--no-fixture']).no_fixture
+
+
+def test_grasps_takes_a_resend_period_and_refuses_non_positive_times(capsys):
+    args = _parse(['grasps', 'some/bag', '--resend-period', '2.5', '--timeout', '20'])
+    assert args.resend_period == 2.5 and args.timeout == 20.0
+    assert _parse(['grasps', 'some/bag']).resend_period == 10.0
+    for option in ('--resend-period', '--timeout'):
+        with pytest.raises(SystemExit) as exit_info:
+            _parse(['grasps', 'some/bag', option, '0'])
+        assert exit_info.value.code == 2 and option in capsys.readouterr().err
 
 
 def test_missing_bag_is_one_line_and_exit_2(tmp_path, capsys):
