@@ -19,6 +19,7 @@ from sensor_msgs.msg import JointState
 
 from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.qos import LOCKSTEP
+from tactex_common.resend import resend_until_answered
 from tactex_interfaces.action import Explore
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
@@ -62,6 +63,11 @@ def ros():
     rclpy.try_shutdown(context=context)
 
 
+def spin(executor):
+    """``spin(period)`` for resend_until_answered."""
+    return lambda period: executor.spin_once(timeout_sec=period)
+
+
 def wait(executor, future, what, timeout=60.0):
     deadline = time.monotonic() + timeout
     while not future.done() and time.monotonic() < deadline:
@@ -85,6 +91,10 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
         while not client.server_is_ready() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
         assert client.server_is_ready()
+        # A ready server may not have matched its answer path yet (the first answer can be lost, resend.py): an
+        # empty goal, which the field refuses, sent until it is answered before the fuzzing.
+        resend_until_answered(lambda: client.send_goal_async(Explore.Goal()), spin(executor), 5.0, 60.0,
+                              'Explore goal')
         answered = []
 
         @settings(max_examples=examples, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
@@ -291,18 +301,10 @@ def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
         deadline = time.monotonic() + 60
         while not all(c.service_is_ready() for c in clients) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
-        # A ready service may not have matched its response path yet (the first answer can be lost): one empty
-        # request per service, repeated until it is answered, before the fuzzing.
+        # A ready service may not have matched its answer path yet (the first answer can be lost, resend.py): one
+        # empty request per service, sent until it is answered, before the fuzzing.
         for client, kind in zip(clients, (FitSuperquadric, ReconstructSurface, Recognize)):
-            while True:
-                future = client.call_async(kind.Request())
-                end = time.monotonic() + 5.0
-                while not future.done() and time.monotonic() < end:
-                    executor.spin_once(timeout_sec=0.05)
-                if future.done():
-                    break
-                client.remove_pending_request(future)
-                assert time.monotonic() < deadline + 60, f'{kind.__name__} never answered'
+            resend_until_answered(lambda: client.call_async(kind.Request()), spin(executor), 5.0, 60.0, kind.__name__)
         answers = []
 
         @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
