@@ -25,6 +25,8 @@
     contact_breaking_threshold: 0.01  # relative to body size (Bullet's default: 0.02; README, Contact threshold)
     contact_surface_tolerance: 0.001  # [m] a contact point this far off the object's surface is Bullet's phantom,
                                       # not reported (README, Physics); 0.0: every point
+    contact_erp: 0.08         # share of a penetration undone per step (PyBullet's default); 0.5 keeps the fingers
+                              # out of the object at some coverage (README, Physics)
     command_timeout: 2.0      # wall seconds before a missing command is reported
     pipelined: true           # step under command k while the graph computes k+1 (a 40 ms actuation delay;
                               # with the skinned hand no coverage lost, RTF x1.5; README, Lockstep); false: in turn

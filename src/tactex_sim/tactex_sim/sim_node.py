@@ -66,7 +66,11 @@ class SimNode(Node):
             'contact_surface_tolerance': declare(
                 self, 'contact_surface_tolerance', defaults.contact_surface_tolerance,
                 "A contact point whose object-side point lies farther than this off the object's collision surface "
-                '(a physics engine artefact) is not reported [m]; 0: every point.', minimum=0.0, maximum=0.1)}
+                '(a physics engine artefact) is not reported [m]; 0: every point.', minimum=0.0, maximum=0.1),
+            'contact_erp': declare(
+                self, 'contact_erp', defaults.contact_erp,
+                "Bullet's contactERP: the share of a contact's penetration the solver undoes per physics step.",
+                minimum=0.0, maximum=1.0)}
         self._command_timeout = declare(self, 'command_timeout', 2.0,
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)

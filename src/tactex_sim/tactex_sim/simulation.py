@@ -57,6 +57,11 @@ class PhysicsConfig:
     # of the world the sim stands for, so the sensors never feel it (its force still acts on the hand): a point
     # farther than this from the collision surface is not reported [m]; 0 reports every point.
     contact_surface_tolerance: float = 0.001
+    # The share of a contact's penetration Bullet's solver undoes per step (its contactERP; PyBullet's default is
+    # 0.08: a replay with it set is the run bit for bit). Higher keeps the fingers out of the object: receiver
+    # dpf+refine 60 s, seeds 1-6, 0.5 cut the final points more than 5 mm inside from 75 to 3 and the mean
+    # distance to the surface from 0.79 to 0.58 mm, for coverage@5mm 0.836 instead of 0.864 (docs/measurements.md).
+    contact_erp: float = 0.08
 
 
 # The sim node's parameter of each PhysicsConfig field: the field's own name but for the hand's friction.
@@ -64,7 +69,7 @@ PHYSICS_PARAMETERS = {'time_step': 'time_step', 'substeps': 'substeps', 'gravity
                       'hand_friction': 'sensor_friction', 'object_friction': 'object_friction',
                       'solver_iterations': 'solver_iterations', 'object_collision': 'object_collision',
                       'collision_faces': 'collision_faces', 'contact_breaking_threshold': 'contact_breaking_threshold',
-                      'contact_surface_tolerance': 'contact_surface_tolerance'}
+                      'contact_surface_tolerance': 'contact_surface_tolerance', 'contact_erp': 'contact_erp'}
 
 
 def physics_config(parameters):
@@ -131,7 +136,8 @@ class HandSimulation:
         client = self._client
         client.setPhysicsEngineParameter(fixedTimeStep=config.time_step, numSolverIterations=config.solver_iterations,
                                          deterministicOverlappingPairs=1,
-                                         contactBreakingThreshold=config.contact_breaking_threshold)
+                                         contactBreakingThreshold=config.contact_breaking_threshold,
+                                         contactERP=config.contact_erp)
         client.setGravity(0.0, 0.0, config.gravity)
         self.hand = client.loadURDF(urdf_path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
         shape = client.createCollisionShape(pybullet.GEOM_MESH, fileName=collision_mesh, meshScale=[object_scale] * 3,

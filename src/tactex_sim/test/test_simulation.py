@@ -48,6 +48,19 @@ def test_fingertip_contacts_on_the_box_lie_on_its_top(mode, touch_box_top):
     np.testing.assert_allclose(heights, top, atol=2e-4)
 
 
+def test_a_higher_contact_erp_keeps_fingers_pressing_on_the_box_out_of_it(press_on_box):
+    """contact_erp reaches Bullet: with the wrist pushed on down for 4 s after the fingers hang 4 mm above the
+    box top, PyBullet's default 0.08 lets the fingers sink 1.6 mm into it, 0.5 under a quarter of that."""
+    box = resolve_object('box')
+    top = box.position[2] + 0.025
+    depths = []
+    for erp in (0.08, 0.5):
+        contacts, _ = press_on_box({'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02}, 'arm_z',
+                                   until=lambda _: False, config=PhysicsConfig(contact_erp=erp))
+        depths.append(float(np.max(top - contacts['position_on_sensor'][:, 2])))
+    assert depths[0] > 1e-3 and depths[1] < depths[0] / 4, depths
+
+
 @pytest.mark.parametrize('tolerance, reported', [(0.001, 'the real points'), (0.0, 'every point')])
 def test_a_contact_point_off_the_collision_surface_is_not_reported(tolerance, reported):
     """Bullet's phantom contacts (PhysicsConfig.contact_surface_tolerance): a copy of a real contact point with its
