@@ -154,7 +154,8 @@ def write_markdown(path, summary):
     budgets = sorted({round(r['exploration_sim_time_s']) for r in summary['bags']})
     lines += ['', '## Lift success (points from real explorations of ' + ' / '.join(map(str, budgets))
               + ' s sim; trials = explored pose + seeded perturbations of ±5 mm, ±5°)', '',
-              '| bag | contacts | affordances | trials | held in fixture | top-1 | top-3 |', '|---|---|---|---|---|---|---|']
+              '| bag | contacts | affordances | trials | held in fixture | top-1 | top-3 |',
+              '|---|---|---|---|---|---|---|']
     for r in summary['bags']:
         lines.append(f"| {Path(r['bag']).name} | {r['contacts']} | {r['affordances']} | {r['trials']} | "
                      f"{held_trials(r)} | {r['top1_success_rate']:.2f} | {r['top3_success_rate']:.2f} |")

@@ -209,7 +209,8 @@ class HandSimulation:
         if points and self._surface is not None:  # drop Bullet's phantoms (PhysicsConfig.contact_surface_tolerance)
             off_surface = self._surface.compute_distance(
                 o3d.core.Tensor(np.array([p[6] for p in points], dtype=np.float32))).numpy()
-            points = [p for p, distance in zip(points, off_surface) if distance <= self.config.contact_surface_tolerance]
+            tolerance = self.config.contact_surface_tolerance
+            points = [p for p, distance in zip(points, off_surface) if distance <= tolerance]
         links = [p[3] for p in points]
         touching = sorted(set(links))
         poses = dict(zip(touching, self._client.getLinkStates(self.hand, touching))) if touching else {}
