@@ -60,7 +60,7 @@ class PhysicsConfig:
     # The share of a contact's penetration Bullet's solver undoes per step (its contactERP; PyBullet's default is
     # 0.08: a replay with it set is the run bit for bit). Higher keeps the fingers out of the object: receiver
     # dpf+refine 60 s, seeds 1-6, 0.5 cut the final points more than 5 mm inside from 75 to 3 and the mean
-    # distance to the surface from 0.79 to 0.58 mm, for coverage@5mm 0.836 instead of 0.864 (docs/measurements.md).
+    # distance to the surface from 0.78 to 0.58 mm, for coverage@5mm 0.836 instead of 0.864 (docs/measurements.md).
     contact_erp: float = 0.08
 
 
