@@ -1,13 +1,16 @@
 """Shared fixtures: the hand moved against the built-in box until its sensors touch it."""
 
+import contextlib
+
 import numpy as np
 import pytest
 
 
-def _press_on_box(start, joint, until=bool, urdf=None, config=None):
-    """(raw contacts of the first step that satisfies ``until``, as columns (HandSimulation.sensor_contacts, what
-    read_sensors takes), the sensor link names): the hand starts at the joint positions ``start`` beside the
-    built-in box and ``joint`` moves toward it at -0.02 (m/s)."""
+@contextlib.contextmanager
+def _hand_pressing_on_box(start, joint, until=bool, urdf=None, config=None):
+    """Yield (the simulation, still open, and the raw contacts of the first step that satisfies ``until``, as
+    columns: HandSimulation.sensor_contacts, what read_sensors takes): the hand starts at the joint positions
+    ``start`` beside the built-in box and ``joint`` moves toward it at -0.02 (m/s)."""
     from tactex_sim.hand_description import default_urdf_path
     from tactex_sim.objects import resolve_object
     from tactex_sim.simulation import HandSimulation, PhysicsConfig
@@ -24,10 +27,16 @@ def _press_on_box(start, joint, until=bool, urdf=None, config=None):
             contacts = sim.sensor_contacts()
             if len(contacts['sensor']) and until(contacts):
                 break
+        assert len(contacts['sensor']), 'the hand never touched the box'
+        yield sim, contacts
     finally:
         sim.close()
-    assert len(contacts['sensor']), 'the hand never touched the box'
-    return contacts, sim.sensor_links
+
+
+def _press_on_box(start, joint, until=bool, urdf=None, config=None):
+    """(raw contacts, the sensor link names) of _hand_pressing_on_box, the simulation closed."""
+    with _hand_pressing_on_box(start, joint, until, urdf, config) as (sim, contacts):
+        return contacts, sim.sensor_links
 
 
 def _touch_box_top(config=None):
@@ -50,3 +59,10 @@ def touch_box_top():
 def press_on_box():
     """press_on_box(start, joint, until=bool, urdf=None, config=None) -> (contacts, sensor link names)."""
     return _press_on_box
+
+
+@pytest.fixture
+def hand_pressing_on_box():
+    """hand_pressing_on_box(start, joint, until=bool, urdf=None, config=None): a context manager yielding
+    (simulation, raw contacts), the simulation still open (for tests that look into it)."""
+    return _hand_pressing_on_box

@@ -62,31 +62,19 @@ def test_a_higher_contact_erp_keeps_fingers_pressing_on_the_box_out_of_it(press_
 
 
 @pytest.mark.parametrize('tolerance, reported', [(0.001, 'the real points'), (0.0, 'every point')])
-def test_a_contact_point_off_the_collision_surface_is_not_reported(tolerance, reported):
+def test_a_contact_point_off_the_collision_surface_is_not_reported(tolerance, reported, hand_pressing_on_box):
     """Bullet's phantom contacts (PhysicsConfig.contact_surface_tolerance): a copy of a real contact point with its
     object-side point moved 5 mm off the box is dropped, the real ones are kept; tolerance 0 keeps it too."""
     box = resolve_object('box')
     top = box.position[2] + 0.025
-    sim = HandSimulation(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation,
-                         {'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02},
-                         PhysicsConfig(contact_surface_tolerance=tolerance))
-    try:
-        velocities = np.zeros(len(sim.joint_names))
-        velocities[sim.joint_names.index('arm_z')] = -0.02
-        for _ in range(100):
-            sim.command(velocities)
-            sim.step()
-            if len(sim.sensor_contacts()['sensor']):
-                break
+    with hand_pressing_on_box({'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02}, 'arm_z',
+                              config=PhysicsConfig(contact_surface_tolerance=tolerance)) as (sim, _):
         real = [p for p in sim._client.getContactPoints(bodyA=sim.hand, bodyB=sim.object)
                 if p[3] in sim._sensor_id_of_link]
-        assert real, 'the hand never touched the box'
         phantom = list(real[0])
         phantom[6] = (phantom[6][0], phantom[6][1], phantom[6][2] + 0.005)
         sim._client.getContactPoints = lambda **_: tuple(real) + (tuple(phantom),)
         contacts = sim.sensor_contacts()
-    finally:
-        sim.close()
     expected = len(real) if reported == 'the real points' else len(real) + 1
     assert len(contacts['sensor']) == expected
     np.testing.assert_allclose(contacts['position_on_object'][:len(real), 2], top, atol=2e-4)
