@@ -92,9 +92,9 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
             executor.spin_once(timeout_sec=0.1)
         assert client.server_is_ready()
         # A ready server may not have matched its answer path yet (the first answer can be lost, resend.py): an
-        # empty goal, which the field refuses, sent until it is answered before the fuzzing.
-        resend_until_answered(lambda: client.send_goal_async(Explore.Goal()), spin(executor), 5.0, 60.0,
-                              'Explore goal')
+        # empty goal (accepted, then aborted by the field) sent until it is answered before the fuzzing.
+        assert resend_until_answered(lambda: client.send_goal_async(Explore.Goal()), spin(executor), 5.0, 60.0,
+                                     'Explore goal').accepted
         answered = []
 
         @settings(max_examples=examples, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
@@ -304,7 +304,8 @@ def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
         # A ready service may not have matched its answer path yet (the first answer can be lost, resend.py): one
         # empty request per service, sent until it is answered, before the fuzzing.
         for client, kind in zip(clients, (FitSuperquadric, ReconstructSurface, Recognize)):
-            resend_until_answered(lambda: client.call_async(kind.Request()), spin(executor), 5.0, 60.0, kind.__name__)
+            resend_until_answered(lambda client=client, kind=kind: client.call_async(kind.Request()), spin(executor),
+                                  5.0, 60.0, kind.__name__)
         answers = []
 
         @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)

@@ -18,6 +18,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from tactex_common.domains import DomainLease, ros_environment
+from tactex_common.testing import call
 from tactex_grasp.grasp_msgs import affordance_dict
 from tactex_interfaces.srv import GetGraspAffordances
 
@@ -55,10 +56,8 @@ def test_replayed_bag_gives_the_ranking_of_its_final_point_set(tmp_path, run_tac
         replay = subprocess.run([sys.executable, '-m', 'tactex_bringup.cli', 'replay', str(bag), '--rate', '0'],
                                 env=env, capture_output=True, text=True, timeout=300)
         assert replay.returncode == 0, replay.stderr
-        future = client.call_async(GetGraspAffordances.Request(max_results=5))  # empty cloud: the latest one
-        executor.spin_until_future_complete(future, timeout_sec=120)
-        response = future.result()
-        assert response is not None and response.success, getattr(response, 'message', 'no answer')
+        response = call(executor, client, GetGraspAffordances.Request(max_results=5), 120)  # empty: the latest cloud
+        assert response.success, response.message
         # same faces of the same points ("N affordances from F faces of P points in T ms", T aside) ...
         assert response.message.split(' in ')[0] in ' '.join(offline.stdout.split())
         # ... and the same ranking, affordance by affordance

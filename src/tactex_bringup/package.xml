@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>tactex_common</exec_depend>
   <exec_depend>tactex_interfaces</exec_depend>
   <exec_depend>tactex_sim</exec_depend>

@@ -97,9 +97,9 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
     from std_msgs.msg import Header
 
     from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
-    from tactex_common.resend import resend_until_answered
     from tactex_common.conversions import cloud_to_msg
     from tactex_common.domains import DomainLease, ros_environment
+    from tactex_common.resend import resend_until_answered
     from tactex_interfaces.srv import GetGraspAffordances
 
     lease, processes, context, node = None, [], rclpy.Context(), None

@@ -17,6 +17,7 @@ import signal
 import tempfile
 import time
 
+from action_msgs.msg import GoalStatus
 import numpy as np
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
@@ -32,11 +33,11 @@ import yaml
 from tactex_bringup import bag_io, evaluation
 from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
 from tactex_bringup.recorder_node import READER_NAME as RECORDER_READER
-from tactex_common.resend import resend_until_answered
 from tactex_common.conversions import cloud_from_msg, ns_from_time
 from tactex_common.domains import check_domain_id, DomainLease, DomainTaken, ros_environment
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
+from tactex_common.resend import resend_until_answered
 from tactex_field.exploration import STRATEGIES
 from tactex_field.potential_field import ObjectEstimate
 from tactex_interfaces.action import Explore
@@ -56,6 +57,7 @@ NODES = (  # (node name, module)
 GRAPH_TOPICS = ('joint_states', 'raw_contacts', 'contacts', 'contact_cloud', 'rcp_states', 'rcp_targets',
                 'joint_commands', 'field_sources', 'field_markers', 'exploration_status')
 SERVICES = ('get_grasp_affordances', 'fit_superquadric', 'reconstruct_surface', 'recognize')  # a held graph's
+GOAL_ENDED = (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_CANCELED, GoalStatus.STATUS_ABORTED)
 RUN_ENVIRONMENT = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')
 
 
@@ -399,14 +401,23 @@ class Run:
         started = time.monotonic()
         cpu_before = {process.name: process.cpu_time() for process in self.processes}
         result_future = handle.get_result_async()
-        while not result_future.done():
+        while not result_future.done() and handle.status not in GOAL_ENDED:
             self.spin(0.05)
             if on_progress:
                 on_progress(self.monitor.feedback, self.monitor.cloud)
         wall = time.monotonic() - started
         node_cpu = {process.name: after - cpu_before[process.name] for process in self.processes
                     if (after := process.cpu_time()) is not None and cpu_before[process.name] is not None}
-        result = result_future.result().result
+        # The goal has ended, so its result is due. The result request went out the moment the goal was accepted
+        # and can lose its answer as a goal can (resend.py): if none comes, it is sent again.
+        first_request = [result_future]
+        try:
+            response = resend_until_answered(
+                lambda: first_request.pop() if first_request else handle.get_result_async(), self.spin,
+                *self.monitor.goal_answer, 'Explore result')
+        except TimeoutError as error:
+            raise GraphError(f'the field did not send the result of the ended goal: {error}') from None
+        result = response.result
         if not result.termination:  # ended before its first step: the field found the goal unusable
             raise GraphError(f'the field refused the Explore goal: {result.message}')
         deadline = time.monotonic() + 10.0

@@ -1,4 +1,7 @@
-"""resend_until_answered against in-process servers that leave the first requests unanswered."""
+"""resend_until_answered: its timing against a fake clock, then against in-process servers that leave the
+first requests unanswered."""
+
+import time
 
 import pytest
 import rclpy
@@ -8,10 +11,84 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.task import Future
 
-from tactex_common.resend import resend_until_answered
 from tactex_common.domains import DomainLease
+from tactex_common.resend import resend_until_answered
 from tactex_interfaces.action import Explore
 from tactex_interfaces.srv import GetGraspAffordances
+
+
+class _FakeFuture:
+    """A future that the fake world below answers."""
+
+    def __init__(self):
+        self.answer, self.cancelled = None, False
+
+    def done(self):
+        return self.answer is not None
+
+    def result(self):
+        return self.answer
+
+    def cancel(self):
+        self.cancelled = True
+
+
+class _World:
+    """A fake clock, a ``send`` that records each request's future and send time, and a ``spin`` that advances the
+    clock by one tick (1/8 s, exact in binary, whatever period it is asked for) and answers request ``k``
+    (0-based) at ``answers[k]`` s."""
+
+    tick = 0.125
+
+    def __init__(self, answers=None):
+        self.now, self.answers, self.futures, self.sent_at = 0.0, answers or {}, [], []
+
+    def send(self):
+        self.futures.append(_FakeFuture())
+        self.sent_at.append(self.now)
+        return self.futures[-1]
+
+    def clock(self):
+        return self.now
+
+    def spin(self, _period):
+        self.now += self.tick
+        for k, future in enumerate(self.futures):
+            if k in self.answers and self.now >= self.answers[k]:
+                future.answer = f'answer {k}'
+
+
+def test_a_request_is_sent_again_every_period_and_the_others_are_cancelled_once_one_is_answered():
+    world = _World({2: 2.5})
+    assert resend_until_answered(world.send, world.spin, 1.0, 10.0, 'test', world.clock) == 'answer 2'
+    assert world.sent_at == [0.0, 1.0, 2.0]
+    assert [f.cancelled for f in world.futures] == [True, True, False]
+
+
+def test_the_earliest_sent_of_two_answered_requests_wins():
+    world = _World({0: 1.5, 1: 1.5})
+    assert resend_until_answered(world.send, world.spin, 1.0, 10.0, 'test', world.clock) == 'answer 0'
+
+
+def test_an_answer_in_the_last_spin_before_the_deadline_or_a_resend_counts():
+    world = _World({0: 1.0})
+    assert resend_until_answered(world.send, world.spin, 1.0, 1.0, 'test', world.clock) == 'answer 0'
+    assert len(world.futures) == 1  # not sent again at the resend time the answer came with
+
+
+def test_requests_that_stay_unanswered_raise_timeout_error_naming_how_many_and_are_cancelled():
+    world = _World()
+    with pytest.raises(TimeoutError, match=r'^3 test requests went unanswered for 2 s$'):
+        resend_until_answered(world.send, world.spin, 0.75, 2.0, 'test', world.clock)
+    assert world.sent_at == [0.0, 0.75, 1.5] and all(f.cancelled for f in world.futures)
+
+
+@pytest.mark.parametrize('resend_after, timeout', [(0.0, 1.0), (1.0, 0.0), (-1.0, 1.0), (float('nan'), 1.0)])
+def test_a_period_or_timeout_that_is_not_positive_is_refused(resend_after, timeout):
+    world = _World()
+    with pytest.raises(ValueError, match='must be positive'):
+        resend_until_answered(world.send, world.spin, resend_after, timeout, 'test', world.clock)
+    assert not world.futures
 
 
 class _Unanswering:
@@ -59,14 +136,15 @@ def explore_server(node, unanswered):
     return server
 
 
-def wait_until(ready, spin):
-    for _ in range(600):
-        if ready():
-            return
+def wait_until(ready, spin, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not ready():
+        assert time.monotonic() < deadline, 'timed out'
         spin(0.05)
-    pytest.fail('the in-process server was not discovered')
 
 
+# The in-process answers take milliseconds, but a loaded machine may send a request once more than the test asks
+# for; so the checks below are on the first requests and on the count the error names.
 @pytest.mark.parametrize('unanswered', [0, 2])
 def test_an_unanswered_goal_is_sent_again_until_one_is_answered(graph, unanswered):
     server_node, client_node, spin = graph
@@ -74,9 +152,9 @@ def test_an_unanswered_goal_is_sent_again_until_one_is_answered(graph, unanswere
     client = ActionClient(client_node, Explore, 'explore')
     wait_until(client.server_is_ready, spin)
     handle = resend_until_answered(lambda: client.send_goal_async(Explore.Goal(sim_time_budget=7.0)), spin,
-                                   0.5, 20.0, 'Explore goal')
+                                   1.0, 30.0, 'Explore goal')
     assert handle.accepted
-    assert server.requests == [7.0] * (unanswered + 1)
+    assert server.requests[:unanswered + 1] == [7.0] * (unanswered + 1)
 
 
 def test_an_unanswered_service_request_is_sent_again_and_the_first_answer_returned(graph):
@@ -92,8 +170,8 @@ def test_an_unanswered_service_request_is_sent_again_and_the_first_answer_return
     client = client_node.create_client(GetGraspAffordances, 'grasps')
     wait_until(client.service_is_ready, spin)
     response = resend_until_answered(lambda: client.call_async(GetGraspAffordances.Request(max_results=3)), spin,
-                                     0.5, 20.0, 'grasp service')
-    assert response.message == 'answer 2' and server.requests == [3, 3]
+                                     1.0, 30.0, 'grasp service')
+    assert response.message == 'answer 2' and server.requests[:2] == [3, 3]
 
 
 def test_requests_that_stay_unanswered_raise_timeout_error_naming_how_many_were_sent(graph):
@@ -101,8 +179,9 @@ def test_requests_that_stay_unanswered_raise_timeout_error_naming_how_many_were_
     server = explore_server(server_node, unanswered=100)
     client = ActionClient(client_node, Explore, 'explore')
     wait_until(client.server_is_ready, spin)
-    with pytest.raises(TimeoutError, match=r'^3 Explore goal requests went unanswered for 1 s'):
-        resend_until_answered(lambda: client.send_goal_async(Explore.Goal()), spin, 0.45, 1.2, 'Explore goal')
-    for _ in range(100):  # the last request may still be on its way
-        spin(0.05)
-    assert len(server.requests) == 3
+    with pytest.raises(TimeoutError, match=r'^\d+ Explore goal requests went unanswered for 2 s$') as error:
+        resend_until_answered(lambda: client.send_goal_async(Explore.Goal()), spin, 0.5, 2.0, 'Explore goal')
+    sent = int(str(error.value).split()[0])
+    assert sent >= 2
+    wait_until(lambda: len(server.requests) >= sent, spin, timeout=10.0)  # the last may still be on its way
+    assert len(server.requests) == sent

@@ -70,7 +70,7 @@ class SimNode(Node):
             'contact_erp': declare(
                 self, 'contact_erp', defaults.contact_erp,
                 "Bullet's contactERP: the share of a contact's penetration the solver undoes per physics step.",
-                minimum=0.0, maximum=1.0)}
+                minimum=0.01, maximum=1.0)}
         self._command_timeout = declare(self, 'command_timeout', 2.0,
                                         'Wall time after which a missing command is reported [s].',
                                         minimum=0.01, maximum=3600.0)

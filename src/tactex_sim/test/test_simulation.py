@@ -49,15 +49,17 @@ def test_fingertip_contacts_on_the_box_lie_on_its_top(mode, touch_box_top):
 
 
 def test_a_higher_contact_erp_keeps_fingers_pressing_on_the_box_out_of_it(press_on_box):
-    """contact_erp reaches Bullet: with the wrist pushed on down for 4 s after the fingers hang 4 mm above the
-    box top, PyBullet's default 0.08 lets the fingers sink 1.6 mm into it, 0.5 under a quarter of that."""
+    """contact_erp reaches Bullet: with the wrist pushed down for 4 s from where the fingers hang 4 mm above the
+    box top, PyBullet's default 0.08 lets the fingers sink 1.6 mm into it, 0.5 under a quarter of that (the depth:
+    how far a contact's sensor-side point lies from its object-side point)."""
     box = resolve_object('box')
     top = box.position[2] + 0.025
     depths = []
     for erp in (0.08, 0.5):
         contacts, _ = press_on_box({'arm_z': top + 0.196, 'arm_x': box.position[0] - 0.02}, 'arm_z',
                                    until=lambda _: False, config=PhysicsConfig(contact_erp=erp))
-        depths.append(float(np.max(top - contacts['position_on_sensor'][:, 2])))
+        depths.append(float(np.max(np.linalg.norm(contacts['position_on_object'] - contacts['position_on_sensor'],
+                                                  axis=1))))
     assert depths[0] > 1e-3 and depths[1] < depths[0] / 4, depths
 
 
