@@ -116,10 +116,14 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
         client = node.create_client(GetGraspAffordances, SERVICE)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
+
+        def spin(period):
+            with sigint_held():
+                executor.spin_once(timeout_sec=period)
+
         deadline = time.monotonic() + timeout
         while not client.service_is_ready():
-            with sigint_held():
-                executor.spin_once(timeout_sec=0.1)
+            spin(0.1)
             if processes and not processes[0].alive():
                 raise RuntimeError(f'the grasp node exited:\n{processes[0].tail()}')
             if time.monotonic() > deadline:
@@ -128,11 +132,6 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
         request = GetGraspAffordances.Request(
             cloud=cloud_to_msg(points, normals, np.zeros(count), np.zeros(count, dtype=int), Header(frame_id='world')),
             max_results=int(max_results))
-
-        def spin(period):
-            with sigint_held():
-                executor.spin_once(timeout_sec=period)
-
         try:
             response = resend_until_answered(lambda: client.call_async(request), spin, resend_period,
                                              max(1.0, deadline - time.monotonic()), 'grasp service')
