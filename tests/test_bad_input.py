@@ -20,6 +20,7 @@ from sensor_msgs.msg import JointState
 from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.qos import LOCKSTEP
 from tactex_common.resend import resend_until_answered
+from tactex_common.testing import call as call_service
 from tactex_interfaces.action import Explore
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
@@ -63,11 +64,6 @@ def ros():
     rclpy.try_shutdown(context=context)
 
 
-def spin(executor):
-    """``spin(period)`` for resend_until_answered."""
-    return lambda period: executor.spin_once(timeout_sec=period)
-
-
 def wait(executor, future, what, timeout=60.0):
     deadline = time.monotonic() + timeout
     while not future.done() and time.monotonic() < deadline:
@@ -93,7 +89,8 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
         assert client.server_is_ready()
         # A ready server may not have matched its answer path yet (the first answer can be lost, resend.py): an
         # empty goal (accepted, then aborted by the field) sent until it is answered before the fuzzing.
-        assert resend_until_answered(lambda: client.send_goal_async(Explore.Goal()), spin(executor), 5.0, 60.0,
+        assert resend_until_answered(lambda: client.send_goal_async(Explore.Goal()),
+                                     lambda period: executor.spin_once(timeout_sec=period), 5.0, 60.0,
                                      'Explore goal').accepted
         answered = []
 
@@ -304,8 +301,7 @@ def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
         # A ready service may not have matched its answer path yet (the first answer can be lost, resend.py): one
         # empty request per service, sent until it is answered, before the fuzzing.
         for client, kind in zip(clients, (FitSuperquadric, ReconstructSurface, Recognize)):
-            resend_until_answered(lambda client=client, kind=kind: client.call_async(kind.Request()), spin(executor),
-                                  5.0, 60.0, kind.__name__)
+            call_service(executor, client, kind.Request(), 60.0, resend_after=5.0)
         answers = []
 
         @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
