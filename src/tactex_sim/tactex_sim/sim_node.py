@@ -116,14 +116,14 @@ class SimNode(Node):
     def _stamp(self):
         return time_from_ns(self._step * self._control_period_ns)
 
-    def _publish_state(self):
+    def _publish_state(self, state):
         stamp = self._stamp()
         header = Header(stamp=stamp, frame_id=self._frame_id)
         self._clock_pub.publish(ClockMsg(clock=stamp))
-        positions, velocities, efforts = self._sim.joint_state()
-        self._joint_pub.publish(JointState(header=header, name=self._sim.joint_names, position=positions.tolist(),
-                                           velocity=velocities.tolist(), effort=efforts.tolist()))
-        self._contact_pub.publish(raw_contacts_to_msg(self._sim.sensor_contacts(), header))
+        self._joint_pub.publish(JointState(header=header, name=self._sim.joint_names,
+                                           position=state.positions.tolist(), velocity=state.velocities.tolist(),
+                                           effort=state.efforts.tolist()))
+        self._contact_pub.publish(raw_contacts_to_msg(state.contacts, header))
 
     def _on_command(self, msg):
         velocities, reason = command_velocities(ns_from_time(msg.header.stamp), self._step * self._control_period_ns,
@@ -135,14 +135,14 @@ class SimNode(Node):
         self._lockstep.answer(velocities, self._paced_publish_state)
         self._last_progress = time.monotonic()
 
-    def _paced_publish_state(self):
+    def _paced_publish_state(self, state):
         if self._realtime:
             if self._wall_start is None:
                 self._wall_start = time.monotonic() - self._step * self._control_period_ns / 1e9
             delay = self._wall_start + self._step * self._control_period_ns / 1e9 - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-        self._publish_state()
+        self._publish_state(state)
 
     def _check_timeout(self):
         # Once per step: a graph idle between goals (or held after one) would repeat it for as long as it idles.

@@ -16,6 +16,7 @@ the same command sequence always gives the same trajectory.
 from dataclasses import dataclass
 from pathlib import Path
 import tempfile
+from typing import NamedTuple
 
 import numpy as np
 import open3d as o3d
@@ -118,6 +119,16 @@ def collision_surface(mesh_path, scale, position, orientation_xyzw, concave):
     scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, dtype=np.float32)),
                         o3d.core.Tensor(np.asarray(mesh.faces, dtype=np.uint32)))
     return scene
+
+
+class WorldState(NamedTuple):
+    """One step's world as published: joint positions, velocities and efforts (joint_names order) and the
+    sensor contacts (``HandSimulation.sensor_contacts``'s columns)."""
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    efforts: np.ndarray
+    contacts: dict
 
 
 class HandSimulation:
@@ -226,6 +237,10 @@ class HandSimulation:
                 'normal_on_object': column([p[7] for p in points], 3),
                 'normal_force': np.array([p[9] for p in points], dtype=float)}
 
+    def read_state(self):
+        """The world as the sim node publishes it: a WorldState of the joint state and the sensor contacts."""
+        return WorldState(*self.joint_state(), self.sensor_contacts())
+
     def close(self):
         """Disconnect the physics client and remove the decimated collision mesh."""
         self._client.disconnect()
@@ -264,20 +279,28 @@ class Lockstep:
     def __init__(self, simulation, pipelined):
         self.simulation = simulation
         self.pipelined = pipelined
+        self._next_state = None  # pipelined: the state the world has stepped to, read, not yet published
 
     def begin(self, publish):
-        """Publish state 0 (``publish()``); a pipelined world then steps ahead under the zero command."""
-        publish()
+        """Publish state 0 (``publish(state)`` with a ``WorldState``); a pipelined world then steps ahead under
+        the zero command."""
+        publish(self.simulation.read_state())
         if self.pipelined:
             self.simulation.step()
+            self._next_state = self.simulation.read_state()
 
     def answer(self, velocities, publish):
-        """Apply the command answering the last published state and publish the next state (``publish()``)."""
+        """Apply the command answering the last published state and publish the next state (``publish(state)``).
+
+        Pipelined, the next state was read right after its step, so only its publication waits for the command:
+        the reading (~0.3 ms of the sim node's ~1.6 ms of Python per step) overlaps the graph's computation.
+        """
         if self.pipelined:
-            publish()
+            publish(self._next_state)
             self.simulation.command(velocities)
             self.simulation.step()
+            self._next_state = self.simulation.read_state()
         else:
             self.simulation.command(velocities)
             self.simulation.step()
-            publish()
+            publish(self.simulation.read_state())

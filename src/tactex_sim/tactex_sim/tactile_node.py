@@ -83,13 +83,13 @@ class TactileNode(Node):
         rng = np.random.default_rng([self._seed, stamp_ns])
         readings = read_sensors(self._sensors, contacts, self._force_threshold, self._position_noise, rng,
                                 self._normal_source)
+        self._contacts_pub.publish(tactile_contacts_to_msg(  # first: the field waits for it, the point set does not
+            self._sensor_names, readings, Header(stamp=msg.header.stamp, frame_id=self._frame_id)))
         stamp_s = stamp_ns / 1e9
         for r in readings:
             if r.in_contact:
                 self._points.add(r.position, r.normal, stamp_s, r.sensor_id)
         self._last_stamp = msg.header.stamp
-        self._contacts_pub.publish(tactile_contacts_to_msg(
-            self._sensor_names, readings, Header(stamp=msg.header.stamp, frame_id=self._frame_id)))
         if self._last_cloud_ns is None or stamp_ns - self._last_cloud_ns >= self._cloud_period_ns:
             self._publish_cloud()
 

@@ -131,8 +131,8 @@ def test_a_command_shows_in_the_next_published_state_or_one_step_later_when_pipe
     arm_z = sim.joint_names.index('arm_z')
     published = []
 
-    def publish():
-        published.append(sim.joint_state()[0][arm_z])
+    def publish(state):
+        published.append(state.positions[arm_z])
 
     lockstep = Lockstep(sim, pipelined)
     try:
