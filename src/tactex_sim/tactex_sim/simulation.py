@@ -293,7 +293,7 @@ class Lockstep:
         """Apply the command answering the last published state and publish the next state (``publish(state)``).
 
         Pipelined, the next state was read right after its step, so only its publication waits for the command:
-        the reading (~0.3 ms of the sim node's ~1.6 ms of Python per step) overlaps the graph's computation.
+        the reading (~0.25 ms of the sim node's ~1.6 ms of Python per step) overlaps the graph's computation.
         """
         if self.pipelined:
             publish(self._next_state)
