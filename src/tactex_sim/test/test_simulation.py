@@ -131,7 +131,8 @@ def test_a_command_shows_in_the_next_published_state_or_one_step_later_when_pipe
     arm_z = sim.joint_names.index('arm_z')
     published = []
 
-    def publish(state):
+    def publish(state):  # a state read ahead must still be the world's when it goes out
+        assert np.array_equal(state.positions, sim.joint_state()[0])
         published.append(state.positions[arm_z])
 
     lockstep = Lockstep(sim, pipelined)
