@@ -73,7 +73,8 @@ def wait(executor, future, what, timeout=60.0):
 
 
 finite = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e6, max_value=1e6)
-anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math.inf), st.just(0.0))
+anything = st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(-math.inf), st.just(0.0),
+                     st.just(1e300), st.just(-1e300))  # finite, but overflowing what a node computes from them
 
 
 @pytest.mark.timeout(900)
@@ -120,6 +121,14 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
             answered.append(result.message)
 
         send()
+        # a goal valid but for a finite budget too long for the nanosecond clock (random values are rarely a
+        # unit quaternion, so the fuzzing above seldom gets that far)
+        huge = Explore.Goal(sim_time_budget=1e300, strategy='dpf')
+        huge.object_pose_estimate.orientation.w = 1.0
+        huge.object_size_estimate.x = huge.object_size_estimate.y = huge.object_size_estimate.z = 0.1
+        handle = wait(executor, client.send_goal_async(huge), 'the goal of a 1e300 s budget')
+        result = wait(executor, handle.get_result_async(), 'the result of a 1e300 s budget').result
+        assert not result.success and 'sim_time_budget' in result.message
         # malformed lockstep inputs are dropped too (a NaN contact would poison the field)
         from tactex_interfaces.msg import RcpState, RcpStateArray, TactileContactArray
         bad_contact = TactileContactArray(sensor=['palm_sensor'], sensor_id=[0], in_contact=[True],
@@ -199,6 +208,8 @@ def test_malformed_joint_commands_are_dropped_and_the_sim_holds_its_step(ros):
     ('tactex_field.field_node', 'pivot_radii', '[0.0]'),
     ('tactex_sim.tactile_node', 'normal_source', 'guess'),
     ('tactex_vmc.vmc_node', 'velocity_scale', '7.0'),
+    ('tactex_grasp.grasp_node', 'min_points', '300000'),       # in range, but above max_points
+    ('tactex_recog.recog_node', 'min_points', '60000'),
 ])
 def test_out_of_range_parameters_stop_the_node_naming_the_parameter(module, name, value):
     extra = [] if module != 'tactex_sim.tactile_node' and module != 'tactex_vmc.vmc_node' \
@@ -253,12 +264,12 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
                     JointState(name=['no_such_joint'], position=[0.0], velocity=[0.0])):
             joints.publish(bad)
         targets.publish(RcpTargetArray(targets=[RcpTarget(name='nowhere')]))  # before any state: dropped
-        # an unknown sensor, a NaN force and a zero orientation quaternion (each dropped alone), then arrays that
-        # do not fit (the whole step dropped)
-        raw.publish(RawContactArray(sensor_id=[999, 0, 1], sensor=['x', 'x', 'x'], sensor_position=[0.0] * 9,
-                                    sensor_orientation=[0.0, 0.0, 0.0, 1.0] * 2 + [0.0] * 4,
-                                    position_on_sensor=[0.0] * 9, position_on_object=[0.0] * 9,
-                                    normal_on_object=[0.0, 0.0, 1.0] * 3, normal_force=[1.0, math.nan, 5.0]))
+        # an unknown sensor, a NaN force, a zero orientation quaternion and a point 1e306 m away (each dropped
+        # alone), then arrays that do not fit (the whole step dropped)
+        raw.publish(RawContactArray(sensor_id=[999, 0, 1, 2], sensor=['x'] * 4, sensor_position=[0.0] * 12,
+                                    sensor_orientation=[0.0, 0.0, 0.0, 1.0] * 2 + [0.0] * 4 + [0.0, 0.0, 0.0, 1.0],
+                                    position_on_sensor=[0.0] * 9 + [1e306, 0.0, 0.0], position_on_object=[0.0] * 12,
+                                    normal_on_object=[0.0, 0.0, 1.0] * 4, normal_force=[1.0, math.nan, 5.0, 5.0]))
         short = RawContactArray(sensor_id=[0], sensor=['x'], normal_force=[5.0])
         short.header.stamp.nanosec = 40_000_000
         raw.publish(short)

@@ -5,12 +5,22 @@ naming the option: exit 2 too)."""
 import argparse
 import math
 
+from tactex_field.exploration import MAX_SIM_TIME_BUDGET
+
 
 def positive(text):
     """A finite number > 0."""
     value = float(text)
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f'must be a positive number, got {text}')
+    return value
+
+
+def sim_time(text):
+    """A sim-time budget [s] that an Explore goal accepts (``validate_goal``): in (0, MAX_SIM_TIME_BUDGET]."""
+    value = positive(text)
+    if value > MAX_SIM_TIME_BUDGET:
+        raise argparse.ArgumentTypeError(f'must be at most {MAX_SIM_TIME_BUDGET:g} s, got {text}')
     return value
 
 
@@ -70,6 +80,16 @@ def require_free_port(number, option):
             probe.bind(('127.0.0.1', number))
         except OSError as error:
             raise ValueError(f'{option} {number}: {error.strerror}') from None
+
+
+def require_output_directory(path, option):
+    """Raise ValueError naming ``option`` when ``path`` cannot become a directory: a file, or below a file.
+    Checked before a run, which would otherwise fail only at its end; missing directories are made then."""
+    from pathlib import Path
+    target = Path(path)
+    existing = next(candidate for candidate in (target.absolute(), *target.absolute().parents) if candidate.exists())
+    if not existing.is_dir():
+        raise ValueError(f'{option} {path}: {existing} is not a directory')
 
 
 def require_output_file(path, option):

@@ -30,7 +30,7 @@ def build_parser():
     explore.add_argument('--object', default='receiver',
                          help='receiver, box, cylinder, sphere, duck, or a path to an .obj/.stl (metres)')
     explore.add_argument('--size', type=arguments.positive, help='rescale so the largest extent is SIZE metres')
-    explore.add_argument('--sim-time', type=arguments.positive, default=60.0, help='simulated exploration time [s]')
+    explore.add_argument('--sim-time', type=arguments.sim_time, default=60.0, help='simulated exploration time [s]')
     explore.add_argument('--seed', type=arguments.seed, default=1)
     explore.add_argument('--strategy', default='dpf+refine', choices=('dpf', 'dpf+refine', 'random'),
                          help='exploration strategy (default dpf+refine)')
@@ -70,7 +70,7 @@ def build_parser():
                              choices=('dpf+refine', 'dpf', 'random'))
     exploration.add_argument('--objects', nargs='+', default=['receiver', 'box', 'cylinder', 'sphere', 'duck'])
     exploration.add_argument('--seeds', nargs='+', type=arguments.seed, default=[1, 2, 3])
-    exploration.add_argument('--sim-time', type=arguments.positive, default=180.0)
+    exploration.add_argument('--sim-time', type=arguments.sim_time, default=180.0)
     exploration.add_argument('--jobs', type=int, default=2, help='explorations run at once')
     exploration.add_argument('--out', default='bench/results')
     exploration.add_argument('--params-file', help='node parameters of every run (default config/tactex.yaml)')
@@ -141,6 +141,8 @@ def _explore(args, console):
 
     if args.summary:
         arguments.require_output_file(args.summary, '--summary')
+    if args.report:
+        arguments.require_output_directory(args.report, '--report')
     if args.foxglove:
         arguments.require_free_port(args.foxglove, '--foxglove')
     extra = {}

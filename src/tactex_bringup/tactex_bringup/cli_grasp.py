@@ -8,6 +8,7 @@ realises the best affordances in a fresh PyBullet world with the object dynamic,
 import json
 import math
 from pathlib import Path
+import sys
 import tempfile
 import time
 
@@ -148,6 +149,11 @@ def request_affordances(points, normals, max_results, namespace, live, timeout, 
             lease.release()
 
 
+def _error(message):
+    """A command's error goes to stderr; its console (stdout) holds the results."""
+    print(message, file=sys.stderr)
+
+
 def grasps_command(args, console):
     """``tactex grasps BAG``: print (and optionally save) the ranked grasp affordances."""
     try:
@@ -155,18 +161,17 @@ def grasps_command(args, console):
         if args.report and Path(args.report).exists() and not Path(args.report).is_dir():
             raise InputError(f'--report {args.report} is not a directory')
     except InputError as error:
-        console.print(f'tactex grasps: {error}', style='red', highlight=False)
+        _error(f'tactex grasps: {error}')
         return EXIT_USAGE
     with tempfile.TemporaryDirectory(prefix='tactex-grasps-') as log_dir:
         try:
             response = request_affordances(points, normals, args.top, args.namespace, args.live, args.timeout,
                                            log_dir, args.resend_period)
         except RuntimeError as error:
-            console.print(f'tactex grasps: {error}', style='red', highlight=False)
+            _error(f'tactex grasps: {error}')
             return EXIT_FAILURE
     if not response.success:
-        console.print(f'tactex grasps: the planner refused the point set: {response.message}', style='red',
-                      highlight=False)
+        _error(f'tactex grasps: the planner refused the point set: {response.message}')
         return EXIT_FAILURE
     records = _affordance_records(response)
     table = Table(title=f'grasp affordances: {args.bag}', caption=response.message)
@@ -215,10 +220,14 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
     from tactex_grasp.affordances import plan_grasps
     from tactex_grasp.execution import TrialConfig, run_trial
     from tactex_grasp.hand_model import PinchModel, default_parameters
+    from tactex_grasp.requests import DEFAULT_MAX_POINTS, DEFAULT_MIN_POINTS, validate_points
     from tactex_sim.hand_description import default_urdf_path
 
     summary = read_summary(bag, SCENE_KEYS)
     points, normals = final_point_set(bag)
+    error = validate_points(points, normals, DEFAULT_MIN_POINTS, DEFAULT_MAX_POINTS)
+    if error:
+        raise InputError(f'bag {bag}: {error}')
     urdf = str(default_urdf_path())
     pinch, params = planner or (None, None)
     if pinch is None:
@@ -252,18 +261,17 @@ def grasp_test_command(args, console):
     from tactex_grasp.execution import TrialConfig
 
     if not (math.isfinite(args.friction) and args.friction > 0 and math.isfinite(args.mass) and args.mass > 0):
-        console.print('tactex grasp-test: --friction and --mass must be positive numbers', style='red')
+        _error('tactex grasp-test: --friction and --mass must be positive numbers')
         return EXIT_USAGE
     if not (math.isfinite(args.torsional_friction) and args.torsional_friction >= 0):
-        console.print(f'tactex grasp-test: --torsional-friction must be a length >= 0 [m], got '
-                      f'{args.torsional_friction}', style='red')
+        _error(f'tactex grasp-test: --torsional-friction must be a length >= 0 [m], got {args.torsional_friction}')
         return EXIT_USAGE
     try:
         report = lift_test(args.bag, args.trials, args.seed, TrialConfig(
             object_mass=args.mass, friction=args.friction, torsional_friction=args.torsional_friction,
             hold_unrestable=not args.no_fixture))
     except ValueError as error:  # an unusable bag or summary (InputError among them)
-        console.print(f'tactex grasp-test: {error}', style='red', highlight=False)
+        _error(f'tactex grasp-test: {error}')
         return EXIT_USAGE
     table = Table(title=f'grasp test: {args.bag}')
     table.add_column('quantity')

@@ -6,6 +6,7 @@ is decoded, so bags recorded with older versions of the project's own interfaces
 
 import json
 from pathlib import Path
+import sys
 
 import numpy as np
 
@@ -71,7 +72,8 @@ def register(subparsers):
 
 
 def _fail(console, message):
-    console.print(f'tactex: error: {message}', markup=False, highlight=False)
+    """Report ``message`` as the command's error on stderr (the console is for results) and return exit 2."""
+    print(f'tactex: error: {message}', file=sys.stderr)
     return EXIT_USAGE
 
 

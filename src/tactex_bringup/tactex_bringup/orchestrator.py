@@ -38,7 +38,7 @@ from tactex_common.domains import check_domain_id, DomainLease, DomainTaken, ros
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
 from tactex_common.resend import resend_until_answered
-from tactex_field.exploration import STRATEGIES
+from tactex_field.exploration import MAX_SIM_TIME_BUDGET, STRATEGIES
 from tactex_field.potential_field import ObjectEstimate
 from tactex_interfaces.action import Explore
 from tactex_interfaces.msg import ExplorationStatus
@@ -102,7 +102,8 @@ class ExploreOptions:
                 return False
 
         checks = (
-            ('sim_time', number(self.sim_time) and self.sim_time > 0, 'a positive number of seconds'),
+            ('sim_time', number(self.sim_time) and 0 < self.sim_time <= MAX_SIM_TIME_BUDGET,
+             f'a number of seconds in (0, {MAX_SIM_TIME_BUDGET:g}]'),
             ('size', self.size is None or (number(self.size) and self.size > 0), 'None or a positive number of metres'),
             ('seed', integer(self.seed) and 0 <= self.seed < 2**31, 'an integer in [0, 2^31)'),
             ('strategy', self.strategy in STRATEGIES, f'one of {", ".join(STRATEGIES)}'),
@@ -298,6 +299,7 @@ class Run:
         self.context = None
         self.monitor = None
         self.estimate = None
+        self.exit_codes = {}  # {node: exit code} of the processes close() stopped
         self.workdir = Path(tempfile.mkdtemp(prefix='tactex-run-'))
 
     def __enter__(self):
@@ -463,6 +465,7 @@ class Run:
         if self.bag_path.is_dir():
             shutil.copytree(self.workdir, self.bag_path / 'logs', dirs_exist_ok=True)
         shutil.rmtree(self.workdir, ignore_errors=True)
+        self.exit_codes = codes
         return codes
 
 
@@ -521,6 +524,10 @@ def run_exploration(options, progress=None, hold=None):
             except BaseException as error:  # the exploration's summary is written first, then it is raised
                 hold_error = error
             held = time.monotonic() - hold_began
+    recorder_code = run.exit_codes.get('recorder')  # a held run's recorder was stopped and checked before
+    if recorder_code not in (0, None):
+        raise GraphError(f'the recorder exited with code {recorder_code} while finalising the bag {run.bag_path} '
+                         f'(its log is in {run.bag_path / "logs"})')
     # after the graph is down and the bag is final; the time the graph was held is not the run's
     summary['total_wall_time_s'] = round(time.monotonic() - began - held, 3)
     summary['bag'] = str(run.bag_path)

@@ -19,8 +19,10 @@ def test_namespaces_are_validated_and_made_absolute():
 
 def test_numbers_out_of_range_are_refused():
     assert arguments.port('8765') == 8765 and arguments.seed('0') == 0 and arguments.positive_int('3') == 3
+    assert arguments.sim_time('1e6') == 1e6
     for check, bad in ((arguments.port, '0'), (arguments.port, '70000'), (arguments.seed, '-1'),
-                       (arguments.positive_int, '0'), (arguments.positive, 'nan'), (arguments.positive, '-2')):
+                       (arguments.positive_int, '0'), (arguments.positive, 'nan'), (arguments.positive, '-2'),
+                       (arguments.sim_time, '0'), (arguments.sim_time, '1e300')):
         with pytest.raises(argparse.ArgumentTypeError):
             check(bad)
 
@@ -44,6 +46,16 @@ def test_an_output_file_must_be_able_to_exist(tmp_path):
         arguments.require_output_file(tmp_path / 'file' / 'summary.json', '--summary')
 
 
+def test_a_report_directory_must_be_able_to_exist(tmp_path):
+    arguments.require_output_directory(tmp_path / 'new' / 'report', '--report')
+    arguments.require_output_directory(tmp_path, '--report')
+    assert not (tmp_path / 'new').exists()
+    (tmp_path / 'file').write_text('')
+    for taken in (tmp_path / 'file', tmp_path / 'file' / 'report'):
+        with pytest.raises(ValueError, match=f'--report {taken}: .*file is not a directory'):
+            arguments.require_output_directory(taken, '--report')
+
+
 def test_a_run_summary_that_is_missing_broken_or_incomplete_is_named(tmp_path):
     with pytest.raises(ValueError, match='has no summary.json'):
         read_summary(tmp_path)
@@ -65,7 +77,8 @@ def test_domain_ids_outside_what_a_run_may_use_are_refused():
 
 
 @pytest.mark.parametrize('options, named', [
-    ({'sim_time': -1.0}, 'sim_time'), ({'sim_time': float('nan')}, 'sim_time'), ({'size': 0.0}, 'size'),
+    ({'sim_time': -1.0}, 'sim_time'), ({'sim_time': float('nan')}, 'sim_time'), ({'sim_time': 1e300}, 'sim_time'),
+    ({'size': 0.0}, 'size'),
     ({'seed': 'x'}, 'seed'), ({'seed': 2**31}, 'seed'), ({'strategy': 'foo'}, 'strategy'),
     ({'viewpoints': 5}, 'viewpoints'), ({'namespace': 'tactex'}, 'namespace'), ({'namespace': '/a b'}, 'namespace'),
     ({'discovery_range': 'localhost'}, 'discovery_range'), ({'foxglove_port': 70000}, 'foxglove_port'),
@@ -90,3 +103,31 @@ def test_explore_options_take_numbers_of_any_kind_and_keep_plain_ones():
     json.dumps(options.seed)  # the summary's JSON takes it
     with pytest.raises(ValueError, match='extra'):  # a node the graph does not have
         ExploreOptions(extra={'recogniton': {'max_points': 100}})
+
+
+def test_a_recorder_that_fails_to_finalise_the_bag_fails_the_run_before_its_summary(monkeypatch, tmp_path):
+    from tactex_bringup import orchestrator
+
+    class StoppedRun:  # the graph ran; stopping it, the recorder was killed (code -9)
+        def __init__(self, options):
+            self.bag_path, self.exit_codes = tmp_path / 'bag', {}
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.exit_codes = {'sim': 0, 'recorder': -9}
+            return False
+
+        def start(self):
+            pass
+
+        def explore(self, progress):
+            return None, 1.0, {}
+
+    monkeypatch.setattr(orchestrator, 'Run', StoppedRun)
+    monkeypatch.setattr(orchestrator, 'summarize', lambda run, result, wall, cpu: {})
+    summary = tmp_path / 'summary.json'
+    with pytest.raises(orchestrator.GraphError, match='recorder exited with code -9 while finalising the bag'):
+        orchestrator.run_exploration(orchestrator.ExploreOptions(object='box', summary=str(summary)))
+    assert not summary.exists()

@@ -27,6 +27,10 @@ from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_p
 STRATEGIES = ('dpf', 'dpf+refine', 'random')
 # The ways an exploration ends by itself (Exploration.termination); any other end is a failure or a cancel.
 TERMINATIONS = ('time_budget', 'no_attractive_sources', 'coverage_target')
+# Goal bounds: a budget of 11.6 days and an object within 1 km; beyond them a finite value still overflows the
+# nanosecond clock or the field's squared distances.
+MAX_SIM_TIME_BUDGET = 1e6  # [s]
+MAX_POSITION = 1e3         # [m]
 
 
 @dataclass(frozen=True)
@@ -86,13 +90,15 @@ class ExplorationConfig:
 
 def validate_goal(budget, strategy, center, orientation, size):
     """Return an error message for a malformed Explore goal, or '' when it is valid."""
-    if not np.isfinite(budget) or budget <= 0.0:
-        return f'sim_time_budget must be a positive number of seconds, got {budget}'
+    if not (np.isfinite(budget) and 0.0 < budget <= MAX_SIM_TIME_BUDGET):
+        return f'sim_time_budget must be a number of seconds in (0, {MAX_SIM_TIME_BUDGET:g}], got {budget}'
     if strategy not in STRATEGIES:
         return f"unknown strategy '{strategy}'; available: {', '.join(STRATEGIES)}"
     values = np.concatenate([center, orientation, size])
     if not np.all(np.isfinite(values)):
         return 'the object estimate contains NaN or infinite values'
+    if np.any(np.abs(center) > MAX_POSITION):
+        return f'object_pose_estimate.position must lie within {MAX_POSITION:g} m of the origin, got {center.tolist()}'
     if abs(np.linalg.norm(orientation) - 1.0) > 1e-3:
         return f'object_pose_estimate.orientation must be a unit quaternion, has norm {np.linalg.norm(orientation):.4f}'
     if np.any(size <= 0.0) or np.any(size > 2.0):

@@ -154,6 +154,7 @@ def test_exploration_ends_on_the_budget():
 @pytest.mark.parametrize('budget, strategy, orientation, size, fragment', [
     (float('nan'), 'dpf', [0, 0, 0, 1], [0.1] * 3, 'sim_time_budget'),
     (-1.0, 'dpf', [0, 0, 0, 1], [0.1] * 3, 'sim_time_budget'),
+    (1e300, 'dpf', [0, 0, 0, 1], [0.1] * 3, 'sim_time_budget'),  # finite, but overflows the nanosecond clock
     (1.0, 'magic', [0, 0, 0, 1], [0.1] * 3, 'unknown strategy'),
     (1.0, 'dpf', [0, 0, 0, 0], [0.1] * 3, 'unit quaternion'),
     (1.0, 'dpf', [0, 0, 0, 1], [0.1, -1, 0.1], 'object_size_estimate'),
@@ -161,6 +162,11 @@ def test_exploration_ends_on_the_budget():
 ])
 def test_goal_validation_names_the_problem(budget, strategy, orientation, size, fragment):
     assert fragment in validate_goal(budget, strategy, np.zeros(3), np.array(orientation, float), np.array(size))
+
+
+def test_goal_validation_refuses_an_object_estimate_beyond_a_kilometre():
+    error = validate_goal(5.0, 'dpf', np.array([0.0, 2e3, 0.0]), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    assert 'object_pose_estimate.position' in error
 
 
 def test_valid_goal_passes():

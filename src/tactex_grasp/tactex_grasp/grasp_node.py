@@ -19,7 +19,7 @@ from tactex_common.qos import LOCKSTEP
 from tactex_grasp.affordances import PARAMETER_NAMES, check_parameters, plan_grasps, replace_parameters
 from tactex_grasp.grasp_msgs import affordance_to_msg, markers
 from tactex_grasp.hand_model import PinchModel, default_parameters
-from tactex_grasp.requests import resolve_request, validate_points
+from tactex_grasp.requests import DEFAULT_MAX_POINTS, DEFAULT_MIN_POINTS, resolve_request, validate_points
 from tactex_interfaces.srv import GetGraspAffordances
 from tactex_sim.hand_description import default_urdf_path
 
@@ -44,10 +44,13 @@ class GraspNode(Node):
             raise ValueError(error)
         self._max_results = declare(self, 'max_results', 10, 'Affordances returned when a request asks for 0.',
                                     minimum=1, maximum=10000)
-        self._min_points = declare(self, 'min_points', 10, 'Smallest point set a request may carry.',
+        self._min_points = declare(self, 'min_points', DEFAULT_MIN_POINTS, 'Smallest point set a request may carry.',
                                    minimum=3, maximum=1000000)
-        self._max_points = declare(self, 'max_points', 200000, 'Largest point set a request may carry.',
+        self._max_points = declare(self, 'max_points', DEFAULT_MAX_POINTS, 'Largest point set a request may carry.',
                                    minimum=3, maximum=10000000)
+        if self._min_points > self._max_points:
+            raise ValueError(f"parameter 'min_points' ({self._min_points}) exceeds 'max_points' "
+                             f'({self._max_points}): every request would be refused')
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of the markers.')
         self._latest = None
         self.create_subscription(PointCloud2, 'contact_cloud', self._on_cloud, LOCKSTEP)

@@ -6,6 +6,9 @@ import numpy as np
 
 from tactex_grasp.affordances import check_parameters, with_overrides
 
+# The point-set sizes a request may carry unless the grasp node's min_points and max_points say otherwise.
+DEFAULT_MIN_POINTS, DEFAULT_MAX_POINTS = 10, 200000
+
 
 def validate_points(points, normals, min_points, max_points):
     """Return '' when the oriented point set is usable, else a message saying why not."""

@@ -37,15 +37,16 @@ def test_missing_bag_is_one_line_and_exit_2(tmp_path, capsys):
     console = Console(file=None, width=200)
     assert cli_grasp.grasps_command(_parse(['grasps', str(tmp_path / 'nope')]), console) == 2
     assert cli_grasp.grasp_test_command(_parse(['grasp-test', str(tmp_path)]), console) == 2
-    lines = [line for line in capsys.readouterr().out.splitlines() if line]
-    assert len(lines) == 2 and str(tmp_path) in lines[0] and str(tmp_path) in lines[1]
+    output = capsys.readouterr()
+    lines = [line for line in output.err.splitlines() if line]  # errors on stderr, nothing on stdout
+    assert len(lines) == 2 and str(tmp_path) in lines[0] and str(tmp_path) in lines[1] and not output.out
 
 
 def test_a_negative_torsional_friction_is_named_and_exit_2(tmp_path, capsys):
     console = Console(file=None, width=200)
     args = _parse(['grasp-test', str(tmp_path), '--torsional-friction', '-0.001'])
     assert cli_grasp.grasp_test_command(args, console) == 2
-    assert '--torsional-friction' in capsys.readouterr().out
+    assert '--torsional-friction' in capsys.readouterr().err
 
 
 def test_perturbations_start_at_the_explored_pose_and_stay_small():
@@ -55,3 +56,13 @@ def test_perturbations_start_at_the_explored_pose_and_stay_small():
     assert len(set(offsets)) == 6
     for dx, dy, yaw in offsets:
         assert abs(dx) <= 0.005 and abs(dy) <= 0.005 and abs(yaw) <= math.radians(5.0)
+
+
+def test_grasp_test_names_a_bag_whose_point_set_is_too_small(tmp_path, capsys, monkeypatch):
+    import numpy as np
+    from tactex_bringup import bag_io
+    monkeypatch.setattr(bag_io, 'read_summary', lambda bag, keys: {})
+    monkeypatch.setattr(cli_grasp, 'final_point_set', lambda bag: (np.zeros((0, 3)), np.zeros((0, 3))))
+    assert cli_grasp.grasp_test_command(_parse(['grasp-test', str(tmp_path)]), Console(file=None, width=200)) == 2
+    error = capsys.readouterr().err
+    assert str(tmp_path) in error and 'holds 0 points; at least 10 are needed' in error

@@ -85,7 +85,7 @@ class RecognitionNode(Node):
 
     def _fit(self, request, response):
         try:
-            header, points, normals = self._cloud(request.cloud)
+            _, points, normals = self._cloud(request.cloud)
             fit = fit_superquadric(points, normals if request.use_normals else None, seed=self._seed)
         except ValueError as error:
             return _failed(response, error)

@@ -24,6 +24,7 @@ import trimesh
 from tactex_recog.superquadric import SAMPLING_RESOLUTION, sample_surface
 
 MIN_POINTS = 20
+MAX_COORDINATE = 1e3  # [m] from the world origin
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,8 @@ def check_oriented_points(points, normals, minimum, maximum=None):
         raise ValueError(f'at most {maximum} points per request (parameter max_points), got {len(points)}')
     if not (np.all(np.isfinite(points)) and np.all(np.isfinite(normals))):
         raise ValueError('points or normals contain NaN or infinite values')
+    if np.max(np.abs(points)) > MAX_COORDINATE:  # open3d's Poisson crashes the process on coordinates near 1e38
+        raise ValueError(f'point coordinates beyond {MAX_COORDINATE:g} m: not metres of a touched object')
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     if np.any(length < 1e-9):
         raise ValueError('normals contain zero vectors')

@@ -1,6 +1,8 @@
 """`tactex recog learn`, `tactex recognize` and `tactex analyze` on small synthetic bags."""
 
 import argparse
+import contextlib
+import io
 import json
 
 import numpy as np
@@ -51,11 +53,14 @@ def bags(tmp_path_factory):
 
 
 def _run(argv):
+    """(exit code, its console's text: the results, its stderr: the errors)."""
     parser = argparse.ArgumentParser()
     register(parser.add_subparsers(dest='command', required=True))
     args = parser.parse_args(argv)
-    console = Console(record=True, width=200)
-    return args.handler(args, console), console.export_text()
+    console, errors = Console(record=True, width=200), io.StringIO()
+    with contextlib.redirect_stderr(errors):
+        code = args.handler(args, console)
+    return code, console.export_text(), errors.getvalue()
 
 
 def test_last_cloud_is_the_final_point_set_with_outward_normals(bags):
@@ -66,12 +71,12 @@ def test_last_cloud_is_the_final_point_set_with_outward_normals(bags):
 
 def test_learn_then_recognize(bags, tmp_path):
     db = tmp_path / 'db.json'
-    code, text = _run(['recog', 'learn', *(str(bags[(l, s)]) for l in SHAPES for s in (1, 2)), '--db', str(db)])
+    code, text, _ = _run(['recog', 'learn', *(str(bags[(l, s)]) for l in SHAPES for s in (1, 2)), '--db', str(db)])
     assert code == 0, text
     assert '4 entries' in text
     answer = tmp_path / 'answer.json'
     for label in SHAPES:
-        code, text = _run(['recognize', str(bags[(label, 3)]), '--db', str(db), '--json', str(answer)])
+        code, text, _ = _run(['recognize', str(bags[(label, 3)]), '--db', str(db), '--json', str(answer)])
         assert code == 0, text
         result = json.loads(answer.read_text())
         assert result['label'] == label and 0.5 < result['confidence'] <= 1.0
@@ -79,7 +84,7 @@ def test_learn_then_recognize(bags, tmp_path):
 
 
 def test_analyze_writes_a_report(bags, tmp_path):
-    code, text = _run(['analyze', str(bags[('sphere', 1)]), '--report', str(tmp_path / 'report')])
+    code, text, _ = _run(['analyze', str(bags[('sphere', 1)]), '--report', str(tmp_path / 'report')])
     assert code == 0, text
     figures = json.loads((tmp_path / 'report' / 'analysis.json').read_text())
     np.testing.assert_allclose(figures['superquadric']['sizes_m'], 0.04, atol=0.002)
@@ -87,12 +92,12 @@ def test_analyze_writes_a_report(bags, tmp_path):
 
 
 def test_input_errors_name_the_input_and_exit_2(bags, tmp_path):
-    code, text = _run(['recognize', str(tmp_path / 'nope'), '--db', str(tmp_path / 'db.json')])
-    assert code == 2 and 'db.json' in text
+    code, results, text = _run(['recognize', str(tmp_path / 'nope'), '--db', str(tmp_path / 'db.json')])
+    assert code == 2 and 'db.json' in text and not results  # on stderr, not among the results
     (tmp_path / 'bad.json').write_text('[1, 2]')
-    code, text = _run(['recognize', str(bags[('sphere', 1)]), '--db', str(tmp_path / 'bad.json')])
+    code, _, text = _run(['recognize', str(bags[('sphere', 1)]), '--db', str(tmp_path / 'bad.json')])
     assert code == 2 and 'bad.json' in text and len(text.strip().splitlines()) == 1
-    code, text = _run(['recog', 'learn', str(tmp_path / 'missing-bag'), '--db', str(tmp_path / 'new.json')])
+    code, _, text = _run(['recog', 'learn', str(tmp_path / 'missing-bag'), '--db', str(tmp_path / 'new.json')])
     assert code == 2 and 'missing-bag' in text
-    code, text = _run(['analyze', str(tmp_path / 'missing-bag'), '--report', str(tmp_path / 'r')])
+    code, _, text = _run(['analyze', str(tmp_path / 'missing-bag'), '--report', str(tmp_path / 'r')])
     assert code == 2 and 'missing-bag' in text

@@ -72,6 +72,9 @@ def test_poisson_rejects_bad_input(rng, synthetic):
     # One place repeated (open3d's Poisson would kill the process on it, not raise).
     with pytest.raises(ValueError, match='identical'):
         poisson_surface(np.zeros((60, 3)), normals[:60])
+    # Finite but far: open3d's Poisson would kill the process on float32's largest values.
+    with pytest.raises(ValueError, match='beyond 1000 m'):
+        poisson_surface(points + 3e38, normals)
     # A request's size is bounded where the service asks it to be (its max_points).
     assert len(check_oriented_points(points, normals, 30, maximum=len(points))[0]) == len(points)
     with pytest.raises(ValueError, match=f'at most 50 points per request .parameter max_points., got {len(points)}'):

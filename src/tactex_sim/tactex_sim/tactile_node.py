@@ -17,6 +17,10 @@ from tactex_sim.sensor_model import POINT_FILTERS, OrientedPointSet, read_sensor
 # A sensor orientation further than this from a unit quaternion is malformed (PyBullet's are unit to 1e-15);
 # a zero one has no rotation at all.
 QUATERNION_TOLERANCE = 1e-3
+# A contact farther than this from the world origin [m] is no contact of the hand (and overflows the point set's
+# hash cells when huge).
+MAX_COORDINATE = 1e3
+POSITION_FIELDS = ('sensor_position', 'position_on_sensor', 'position_on_object')
 
 
 class TactileNode(Node):
@@ -75,7 +79,8 @@ class TactileNode(Node):
                                    throttle_duration_sec=2.0)
             sensor_ids, arrays = raw_contacts_from_msg(RawContactArray())
         valid = (np.all(np.isfinite(np.hstack(list(arrays.values()))), axis=1) & (sensor_ids < len(self._sensors))
-                 & (np.abs(np.linalg.norm(arrays['sensor_orientation'], axis=1) - 1.0) < QUATERNION_TOLERANCE))
+                 & (np.abs(np.linalg.norm(arrays['sensor_orientation'], axis=1) - 1.0) < QUATERNION_TOLERANCE)
+                 & np.all(np.abs(np.hstack([arrays[name] for name in POSITION_FIELDS])) < MAX_COORDINATE, axis=1))
         for sensor_id in sensor_ids[~valid]:
             self.get_logger().warn(f'dropping a malformed raw contact of sensor {sensor_id}', throttle_duration_sec=2.0)
         contacts = {name: values[valid] for name, values in arrays.items()}
