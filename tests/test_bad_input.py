@@ -153,6 +153,8 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
 @pytest.mark.parametrize('yaml_text, named', [
     ('/**/orchestrator:\n  ros__parameters:\n    estimate_position_noise: -1.0\n', 'estimate_position_noise'),
     ('/**/field:\n  ros__parameters: [1, 2\n', 'bad.yaml'),
+    ('/**/orchestrator:\n  ros__parameters:\n    estimate_position_nosie: 0.01\n', 'estimate_position_nosie'),
+    ('/**/fields:\n  ros__parameters:\n    max_speed: 0.5\n', "section '/**/fields'"),
 ])
 def test_explore_stops_on_a_bad_orchestrator_parameter_naming_it(tmp_path, yaml_text, named):
     bad = tmp_path / 'bad.yaml'
@@ -218,6 +220,12 @@ def test_out_of_range_parameters_stop_the_node_naming_the_parameter(module, name
     process.wait(timeout=60)
     assert process.returncode == 2
     assert name in output_of(process)
+
+
+def test_an_undeclared_parameter_stops_the_node_naming_it():
+    process = start('tactex_field.field_node', ('max_sped', '0.5'))  # misspelt: max_speed
+    process.wait(timeout=60)
+    assert process.returncode == 2 and "no parameter 'max_sped'" in output_of(process)
 
 
 def test_malformed_parameter_file_stops_the_node_naming_the_file(tmp_path):

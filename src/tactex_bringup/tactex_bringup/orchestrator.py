@@ -35,7 +35,7 @@ from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
 from tactex_bringup.recorder_node import READER_NAME as RECORDER_READER
 from tactex_common.conversions import cloud_from_msg, ns_from_time
 from tactex_common.domains import check_domain_id, DomainLease, DomainTaken, ros_environment
-from tactex_common.parameters import declare
+from tactex_common.parameters import declare, refuse_undeclared_overrides
 from tactex_common.qos import LOCKSTEP
 from tactex_common.resend import resend_until_answered
 from tactex_field.exploration import MAX_SIM_TIME_BUDGET, STRATEGIES
@@ -280,6 +280,23 @@ class _Monitor:
         return wanted <= {name for name, _ in subscriptions}
 
 
+def check_parameter_sections(path):
+    """Raise ValueError naming a section of the parameter file ``path`` that no node of the graph reads: its
+    parameters would be dropped without a word (each node refuses the names it does not declare itself).
+
+    A section is keyed by a node's name, with or without a namespace (``/**/field``, ``/tactex/field``,
+    ``field``), or ``/**`` for every node; a file YAML cannot parse is left to rcl, whose message names the line.
+    """
+    try:
+        sections = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError:
+        return
+    known = {'orchestrator', *dict(NODES)}
+    for key in sections if isinstance(sections, dict) else ():
+        if str(key) != '/**' and str(key).rsplit('/', 1)[-1] not in known:
+            raise ValueError(f"{path}: section '{key}' names no node of the graph ({', '.join(sorted(known))})")
+
+
 class Run:
     """One exploration run and its resources; use as a context manager so everything is always released."""
 
@@ -292,6 +309,7 @@ class Run:
         params_file = Path(options.params_file) if options.params_file else default_params_file()
         if not params_file.is_file():
             raise FileNotFoundError(f'parameter file not found: {params_file}')
+        check_parameter_sections(params_file)
         self.params_file = params_file
         self.processes = []
         self.lease = None
@@ -343,6 +361,7 @@ class Run:
             raise ValueError(str(error)) from None  # rcl's message names the file and the line
         try:
             self.monitor = _Monitor(self.context, self.options.namespace)
+            refuse_undeclared_overrides(self.monitor.node)
         except ValueError as error:
             raise ValueError(f'{self.params_file}: orchestrator {error}') from None
         self.estimate = object_estimate(self.scene, self.options.seed, *self.monitor.estimate_noise)

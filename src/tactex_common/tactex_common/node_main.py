@@ -9,6 +9,8 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from tactex_common.parameters import refuse_undeclared_overrides
+
 # How often an idle node looks at its stop flag [s]: the latency of a stop by SIGINT/SIGTERM.
 _STOP_POLL_PERIOD = 0.05
 
@@ -22,8 +24,8 @@ def run_node(node_class, args=None):
     the executor took a message and before its callback ran (the recorder would lose it).
 
     A node that cannot start (bad parameter, missing file) raises ``ValueError`` or ``FileNotFoundError``
-    from its constructor; that is reported in one line and the process exits with status 2, as is a
-    parameter file rcl cannot parse.
+    from its constructor; that is reported in one line and the process exits with status 2, as are a
+    parameter file rcl cannot parse and a parameter the node does not declare.
 
     The executor is rclpy's events executor (C++ dispatch): in a 30 s exploration it cut the recorder's CPU
     time from 4 s to 1 s and the VMC and tactile nodes' by half: CPU left to the lockstep chain on 2 cores.
@@ -39,6 +41,7 @@ def run_node(node_class, args=None):
     node = None
     try:
         node = node_class()
+        refuse_undeclared_overrides(node)
         executor = EventsExecutor()
         executor.add_node(node)
         while not stop_requested and rclpy.ok():

@@ -31,3 +31,13 @@ def declare(node, name, default, description, *, minimum=None, maximum=None):
                 or (maximum is not None and item > maximum):
             raise ValueError(f"parameter '{name}' = {value!r} is outside [{minimum}, {maximum}]")
     return value
+
+
+def refuse_undeclared_overrides(node):
+    """Raise ValueError naming the parameters a parameter file or ``-p`` gave ``node`` that it does not declare:
+    a misspelt name would otherwise leave its default in force without a word."""
+    # rclpy keeps a node's overrides in a private dict (Humble to Jazzy); no public call lists them.
+    unknown = sorted(name for name in getattr(node, '_parameter_overrides', {}) if not node.has_parameter(name))
+    if unknown:
+        raise ValueError(f"node '{node.get_name()}' has no parameter {', '.join(repr(n) for n in unknown)} "
+                         '(misspelt, or meant for another node)')
