@@ -205,6 +205,8 @@ def test_malformed_joint_commands_are_dropped_and_the_sim_holds_its_step(ros):
 
 @pytest.mark.parametrize('module, name, value', [
     ('tactex_field.field_node', 'max_speed', '-1.0'),
+    ('tactex_field.field_node', 'coverage_target', '5.0'),      # within the former [0, 1000] of every field
+    ('tactex_field.field_node', 'viewpoint_radius_scale', '500.0'),
     ('tactex_field.field_node', 'default_strategy', 'teleport'),
     ('tactex_field.field_node', 'refine_method', 'delaunay'),
     ('tactex_field.field_node', 'pivot_radii', '[0.0]'),

@@ -84,13 +84,22 @@ RECONFIGURATION_DESCRIPTIONS = {
 }
 
 
+# Ranges of the numeric fields that [0, 1000] would let break the run: no motion, a division by zero, a
+# triangulation every step, a target coverage above 1, radii growing at each viewpoint change.
+BOUNDS = {'grid_spacing': (0.001, 1.0), 'softening': (1e-4, 1.0), 'gain': (1e-9, 1.0), 'max_speed': (0.001, 10.0),
+          'refine_period': (0.04, 1000.0), 'coverage_radius': (0.001, 1.0), 'coverage_target': (0.0, 1.0),
+          'viewpoint_radius_scale': (0.01, 1.0), 'random_target_timeout': (0.04, 1000.0)}
+
+
 def declare_dataclass(node, cls, descriptions, prefix=''):
-    """Declare one parameter per field of the dataclass ``cls`` (defaults from it) and build an instance."""
+    """Declare one parameter per field of the dataclass ``cls`` (defaults from it) and build an instance; a
+    numeric field's range is its ``BOUNDS`` entry, else [0, 1000]."""
     defaults = cls()
     values = {}
     for f in fields(cls):
         default = getattr(defaults, f.name)
-        bounds = {} if isinstance(default, bool) else {'minimum': 0, 'maximum': 1000}
+        minimum, maximum = BOUNDS.get(f.name, (0, 1000))
+        bounds = {} if isinstance(default, bool) else {'minimum': minimum, 'maximum': maximum}
         # ROS parameters hold lists; the dataclasses keep tuples.
         value = declare(node, prefix + f.name, list(default) if isinstance(default, tuple) else default,
                         descriptions[f.name], **bounds)
@@ -114,8 +123,6 @@ class FieldNode(Node):
         self._exploration = declare_dataclass(self, ExplorationConfig, EXPLORATION_DESCRIPTIONS)
         self._reconfiguration = declare_dataclass(self, ReconfigurationConfig, RECONFIGURATION_DESCRIPTIONS,
                                                   prefix='reconfiguration.')
-        if self._config.grid_spacing <= 0.0 or self._config.softening <= 0.0:
-            raise ValueError("parameters 'grid_spacing' and 'softening' must be > 0")
         if self._exploration.refine_method not in REFINE_METHODS:
             raise ValueError(f"parameter 'refine_method' = '{self._exploration.refine_method}' is not one of "
                              f"{', '.join(REFINE_METHODS)}")
