@@ -40,7 +40,7 @@ class SimNode(Node):
         home_names = declare(self, 'home_joint_names', [''], 'Joints with a non-zero start position.')
         home_positions = declare(self, 'home_joint_positions', [0.0], 'Start positions of home_joint_names [rad or m].')
         defaults = PhysicsConfig()
-        physics = {  # PHYSICS_PARAMETERS, whose PhysicsConfig the world gets
+        physics = {  # the PhysicsConfig fields, which the world gets
             'time_step': declare(self, 'time_step', defaults.time_step, 'Physics time step [s].',
                                  minimum=1e-4, maximum=0.02),
             'substeps': declare(self, 'substeps', defaults.substeps, 'Physics steps per control step.',
@@ -49,7 +49,7 @@ class SimNode(Node):
                                          'Constraint solver iterations per physics step.', minimum=1, maximum=1000),
             'gravity': declare(self, 'gravity', defaults.gravity, 'World z gravity [m/s^2].',
                                minimum=-20.0, maximum=20.0),
-            'hand_friction': declare(self, 'hand_friction', defaults.sensor_friction,
+            'hand_friction': declare(self, 'hand_friction', defaults.hand_friction,
                                      'Lateral friction of the hand links.', minimum=0.0, maximum=5.0),
             'object_friction': declare(self, 'object_friction', defaults.object_friction,
                                        'Lateral friction of the object.', minimum=0.0, maximum=5.0),

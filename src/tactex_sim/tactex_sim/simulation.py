@@ -13,7 +13,7 @@ Joints are velocity-controlled with their URDF effort limits. Stepping is explic
 the same command sequence always gives the same trajectory.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 import tempfile
 from typing import NamedTuple
@@ -37,7 +37,7 @@ class PhysicsConfig:
     time_step: float = 0.02           # physics step [s]; 10 ms steps cost twice the wall time for the same motion
     substeps: int = 2                 # physics steps per control step
     gravity: float = -9.81            # world z gravity [m/s^2]
-    sensor_friction: float = 0.3      # lateral friction of the hand's links (low: fingertips slide)
+    hand_friction: float = 0.3        # lateral friction of the hand's links (low: fingertips slide)
     object_friction: float = 0.5
     # The joints' velocity motors are constraints of Bullet's iterative solver, along a chain from 0.5 kg arm
     # links to 2 g sensors: at 10 iterations they did not converge and the fingers went their own way under
@@ -65,19 +65,10 @@ class PhysicsConfig:
     contact_erp: float = 0.08
 
 
-# The sim node's parameter of each PhysicsConfig field: the field's own name but for the hand's friction.
-PHYSICS_PARAMETERS = {'time_step': 'time_step', 'substeps': 'substeps', 'gravity': 'gravity',
-                      'hand_friction': 'sensor_friction', 'object_friction': 'object_friction',
-                      'solver_iterations': 'solver_iterations', 'object_collision': 'object_collision',
-                      'collision_faces': 'collision_faces', 'contact_breaking_threshold': 'contact_breaking_threshold',
-                      'contact_surface_tolerance': 'contact_surface_tolerance', 'contact_erp': 'contact_erp'}
-
-
 def physics_config(parameters):
-    """The PhysicsConfig of sim node parameters (name -> value, PHYSICS_PARAMETERS); a missing one keeps the
-    field's default."""
-    return PhysicsConfig(**{field: parameters[name] for name, field in PHYSICS_PARAMETERS.items()
-                            if name in parameters})
+    """The PhysicsConfig of sim node parameters (name -> value; each field's parameter has its name); a missing
+    one keeps the field's default, other names are ignored."""
+    return PhysicsConfig(**{f.name: parameters[f.name] for f in fields(PhysicsConfig) if f.name in parameters})
 
 
 def object_collision_is_concave(mesh_path, mode):
@@ -167,7 +158,7 @@ class HandSimulation:
         for index in range(client.getNumJoints(self.hand)):
             info = client.getJointInfo(self.hand, index)
             link_name = info[12].decode()
-            client.changeDynamics(self.hand, index, lateralFriction=config.sensor_friction)
+            client.changeDynamics(self.hand, index, lateralFriction=config.hand_friction)
             if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
                 self.joint_names.append(info[1].decode())
                 self._joint_indices.append(index)
