@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from tactex_bringup.orchestrator import VIEWPOINT_YAWS, object_estimate, start_configuration, viewpoint_parameters
+from tactex_bringup.placement import VIEWPOINT_YAWS, object_estimate, start_configuration, viewpoint_parameters
 from tactex_sim.objects import resolve_object
 
 
