@@ -326,9 +326,11 @@ def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
         answers = []
 
         @settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
-        @given(service=st.integers(0, 2), count=st.integers(0, 60), bad=anything, truncate=st.booleans(),
-               seed=st.integers(0, 1000))
-        def call(service, count, bad, truncate, seed):
+        # the cloud is float32: its largest finite values, not the float64 extremes of ``anything``
+        @given(service=st.integers(0, 2), count=st.integers(0, 60), truncate=st.booleans(), seed=st.integers(0, 1000),
+               bad=st.one_of(finite, st.just(math.nan), st.just(math.inf), st.just(0.0), st.just(3e38),
+                             st.just(-3e38)))
+        def call(service, count, truncate, seed, bad):
             rng = np.random.default_rng(seed)
             points = rng.normal(0.0, 0.05, (count, 3))
             if count:
@@ -342,6 +344,15 @@ def test_fuzzed_recognition_requests_are_answered_and_the_node_survives(ros):
             answers.append(response.success or bool(response.message))
 
         call()
+        # one contact at float32's far end among good ones: open3d's Poisson killed the node on it (SIGSEGV)
+        rng = np.random.default_rng(0)
+        points = rng.normal(0.0, 0.05, (60, 3))
+        points[5] = 3e38
+        far = cloud_to_msg(points, rng.normal(size=(60, 3)), np.zeros(60), np.zeros(60, dtype=int),
+                           Header(frame_id='world'))
+        for service, kind in ((1, ReconstructSurface), (0, FitSuperquadric)):
+            response = wait(executor, clients[service].call_async(kind.Request(cloud=far)), kind, timeout=120)
+            assert not response.success and 'beyond 1000 m' in response.message
         assert recognition.poll() is None, output_of(recognition)
         assert len(answers) == 60 and all(answers)  # every request answered: a result or a reason
     finally:
