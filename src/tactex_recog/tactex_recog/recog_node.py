@@ -85,12 +85,13 @@ class RecognitionNode(Node):
 
     def _fit(self, request, response):
         try:
-            _, points, normals = self._cloud(request.cloud)
+            header, points, normals = self._cloud(request.cloud)
             fit = fit_superquadric(points, normals if request.use_normals else None, seed=self._seed)
         except ValueError as error:
             return _failed(response, error)
         model = fit.model
         response.success = True
+        response.header = header
         response.sizes = vector3(model.sizes)
         response.epsilon1, response.epsilon2 = (float(e) for e in model.epsilons)
         response.pose = Pose(position=Point(x=model.center[0], y=model.center[1], z=model.center[2]),

@@ -70,6 +70,7 @@ def test_fit_superquadric(graph):
         assert size == pytest.approx(0.04, abs=0.002)
     assert response.pose.position.z == pytest.approx(0.25, abs=0.002)
     assert response.point_count == 300 and response.fit_error < 0.001
+    assert response.header.frame_id == 'world'  # the pose's frame: the cloud's
     few = _call(executor, clients['fit_superquadric'], FitSuperquadric.Request(cloud=_cloud('sphere', count=12)))
     assert not few.success and 'at least' in few.message
     assert process.poll() is None
