@@ -86,10 +86,7 @@ def require_output_directory(path, option):
     """Raise ValueError naming ``option`` when ``path`` cannot become a directory: a file, or below a file.
     Checked before a run, which would otherwise fail only at its end; missing directories are made then."""
     from pathlib import Path
-    target = Path(path)
-    existing = next(candidate for candidate in (target.absolute(), *target.absolute().parents) if candidate.exists())
-    if not existing.is_dir():
-        raise ValueError(f'{option} {path}: {existing} is not a directory')
+    _require_directory_below(Path(path), path, option)
 
 
 def require_output_file(path, option):
@@ -99,6 +96,12 @@ def require_output_file(path, option):
     target = Path(path)
     if target.is_dir():
         raise ValueError(f'{option} {path}: is a directory')
-    existing = next(parent for parent in target.absolute().parents if parent.exists())
+    _require_directory_below(target.parent, path, option)
+
+
+def _require_directory_below(directory, path, option):
+    """Raise ValueError naming ``option`` and ``path`` when ``directory`` exists as a file or lies below one."""
+    existing = next(candidate for candidate in (directory.absolute(), *directory.absolute().parents)
+                    if candidate.exists())
     if not existing.is_dir():
         raise ValueError(f'{option} {path}: {existing} is not a directory')

@@ -434,7 +434,6 @@ class Run:
             shutil.copytree(self.workdir, self.bag_path / 'logs', dirs_exist_ok=True)
         shutil.rmtree(self.workdir, ignore_errors=True)
         self.exit_codes = codes
-        return codes
 
 
 def summarize(run, result, wall_time, node_cpu):

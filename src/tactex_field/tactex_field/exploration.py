@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from tactex_common.bounds import MAX_COORDINATE
 from tactex_field.potential_field import DynamicPotentialField, SourceGrid, min_squared_distance, tangential
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
 from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_points, hull_triangles,
@@ -27,10 +28,8 @@ from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_p
 STRATEGIES = ('dpf', 'dpf+refine', 'random')
 # The ways an exploration ends by itself (Exploration.termination); any other end is a failure or a cancel.
 TERMINATIONS = ('time_budget', 'no_attractive_sources', 'coverage_target')
-# Goal bounds: a budget of 11.6 days and an object within 1 km; beyond them a finite value still overflows the
-# nanosecond clock or the field's squared distances.
-MAX_SIM_TIME_BUDGET = 1e6  # [s]
-MAX_POSITION = 1e3         # [m]
+# The longest budget a goal may ask for [s], 11.6 days; beyond it a finite value still overflows the nanosecond clock.
+MAX_SIM_TIME_BUDGET = 1e6
 
 
 @dataclass(frozen=True)
@@ -97,8 +96,9 @@ def validate_goal(budget, strategy, center, orientation, size):
     values = np.concatenate([center, orientation, size])
     if not np.all(np.isfinite(values)):
         return 'the object estimate contains NaN or infinite values'
-    if np.any(np.abs(center) > MAX_POSITION):
-        return f'object_pose_estimate.position must lie within {MAX_POSITION:g} m of the origin, got {center.tolist()}'
+    if np.any(np.abs(center) > MAX_COORDINATE):
+        return (f'object_pose_estimate.position must lie within {MAX_COORDINATE:g} m of the origin, '
+                f'got {center.tolist()}')
     if abs(np.linalg.norm(orientation) - 1.0) > 1e-3:
         return f'object_pose_estimate.orientation must be a unit quaternion, has norm {np.linalg.norm(orientation):.4f}'
     if np.any(size <= 0.0) or np.any(size > 2.0):

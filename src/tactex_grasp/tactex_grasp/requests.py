@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 
+from tactex_common.bounds import MAX_COORDINATE
 from tactex_grasp.affordances import check_parameters, with_overrides
 
 # The point-set sizes a request may carry unless the grasp node's min_points and max_points say otherwise.
@@ -23,7 +24,7 @@ def validate_points(points, normals, min_points, max_points):
     lengths = np.linalg.norm(normals, axis=1)
     if np.any(lengths < 1e-6):
         return f'{int(np.sum(lengths < 1e-6))} points have a zero normal'
-    if np.max(np.abs(points)) > 1e3:
+    if np.max(np.abs(points)) > MAX_COORDINATE:
         return 'point coordinates beyond 1 km: not metres of a graspable object'
     return ''
 

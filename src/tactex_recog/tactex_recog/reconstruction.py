@@ -21,10 +21,10 @@ import open3d as o3d
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 import trimesh
 
+from tactex_common.bounds import MAX_COORDINATE
 from tactex_recog.superquadric import SAMPLING_RESOLUTION, sample_surface
 
 MIN_POINTS = 20
-MAX_COORDINATE = 1e3  # [m] from the world origin
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
+from tactex_common.bounds import MAX_COORDINATE
 from tactex_common.conversions import cloud_to_msg, ns_from_time, raw_contacts_from_msg, tactile_contacts_to_msg
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
@@ -17,9 +18,7 @@ from tactex_sim.sensor_model import POINT_FILTERS, OrientedPointSet, read_sensor
 # A sensor orientation further than this from a unit quaternion is malformed (PyBullet's are unit to 1e-15);
 # a zero one has no rotation at all.
 QUATERNION_TOLERANCE = 1e-3
-# A contact farther than this from the world origin [m] is no contact of the hand (and overflows the point set's
-# hash cells when huge).
-MAX_COORDINATE = 1e3
+# The raw contacts' positions: one beyond MAX_COORDINATE is no contact of the hand.
 POSITION_FIELDS = ('sensor_position', 'position_on_sensor', 'position_on_object')
 
 
