@@ -20,7 +20,7 @@
   <exec_depend>python3-open3d</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>tactex_bringup</test_depend>
+  <test_depend>std_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

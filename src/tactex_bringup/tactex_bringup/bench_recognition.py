@@ -100,52 +100,11 @@ def run_explorations(jobs, bag_root, max_parallel=2, sim_time=60.0, log=print):
     return done
 
 
-# ---- synthetic data ---------------------------------------------------------------------------------------
-def random_superquadric(rng):
-    """A superquadric of 2–5 cm half-sizes, exponents 0.3–1.2, random pose."""
-    from tactex_recog.superquadric import Superquadric
-    return Superquadric(tuple(rng.uniform(0.02, 0.05, 3)), tuple(rng.uniform(0.3, 1.2, 2)),
-                        tuple(rng.uniform(-0.05, 0.05, 3)),
-                        tuple(Rotation.random(random_state=int(rng.integers(2**31))).as_quat()))
-
-
-def half_view(model, count, rng, noise=0.0005, outliers=0.0):
-    """``count`` samples of the half of ``model`` facing a random direction, Gaussian ``noise`` [m] and a
-    fraction of uniform ``outliers`` (with random normals). Returns (noisy points, normals, clean points)."""
-    from tactex_recog.superquadric import sample_surface
-    view = rng.normal(size=3)
-    view /= np.linalg.norm(view)
-    points, normals = sample_surface(model, 4 * count, rng)
-    keep = np.flatnonzero(normals @ view > 0)[:count]
-    clean, normals = points[keep], normals[keep].copy()
-    noisy = clean + rng.normal(0.0, noise, clean.shape)
-    bad = rng.choice(count, int(round(outliers * count)), replace=False)
-    lower, upper = noisy.min(axis=0), noisy.max(axis=0)
-    margin = 0.25 * (upper - lower)
-    noisy[bad] = rng.uniform(lower - margin, upper + margin, (len(bad), 3))
-    random_normals = rng.normal(size=(len(bad), 3))
-    normals[bad] = random_normals / np.linalg.norm(random_normals, axis=1, keepdims=True)
-    return noisy, normals, clean
-
-
-def mesh_samples(mesh, count, rng, noise=0.0005):
-    """Area-uniform noisy samples of a mesh with its face normals (an idealised, complete exploration)."""
-    points, faces = trimesh.sample.sample_surface(mesh, count, seed=int(rng.integers(2**31)))
-    return points + rng.normal(0.0, noise, points.shape), mesh.face_normals[faces]
-
-
-def posed(mesh, rng):
-    """A copy of ``mesh`` under a random rotation and translation."""
-    matrix = np.eye(4)
-    matrix[:3, :3] = Rotation.random(random_state=int(rng.integers(2**31))).as_matrix()
-    matrix[:3, 3] = rng.uniform(-0.2, 0.2, 3)
-    return mesh.copy().apply_transform(matrix)
-
-
 # ---- benchmarks -------------------------------------------------------------------------------------------
 def bench_superquadric(trials=20, counts=(30, 100, 300), outlier_fractions=(0.0, 0.2), seed=0):
     """Mean radial error (clean visible points, and the whole true surface) and ms per fit."""
     from tactex_recog.superquadric import fit_superquadric, sample_surface
+    from tactex_recog.synthetic import half_view, random_superquadric
     rows = []
     for count in counts:
         for outliers in outlier_fractions:
@@ -177,6 +136,7 @@ def _synthetic_objects():
 def bench_poisson_synthetic(counts=(100, 200, 300, 600, 1000), seed=0):
     """Chamfer of the Poisson surface of area-uniform samples (complete coverage) against the contact count."""
     from tactex_recog.reconstruction import chamfer_distance, poisson_surface
+    from tactex_recog.synthetic import mesh_samples
     rows = []
     for name, mesh in _synthetic_objects().items():
         rng = np.random.default_rng(seed)
@@ -241,6 +201,7 @@ def bench_real(bags_db, bags_test, counts=(50, 100, 200, 300, None), log=print):
 def bench_recognition_synthetic(counts=(30, 60, 100, 200, 300), learn_count=300, per_label=2, trials=2, seed=0):
     """Accuracy on idealised explorations (area-uniform samples, random poses) against the contact count."""
     from tactex_recog.recognition import ModelDatabase, tactile_model
+    from tactex_recog.synthetic import mesh_samples, posed
     rng = np.random.default_rng(seed)
     objects = _synthetic_objects()
     database = ModelDatabase()

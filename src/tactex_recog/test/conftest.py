@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from tactex_bringup.bench_recognition import half_view, mesh_samples, posed, random_superquadric
+from tactex_recog.synthetic import half_view, mesh_samples, posed, random_superquadric
 
 
 SHAPES = {
