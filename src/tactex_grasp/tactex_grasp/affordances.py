@@ -1,8 +1,9 @@
 """Grasp affordances: ranked pairs of opposing planar faces of an oriented point set (pure).
 
-Every pair of faces goes through the filter pipeline of Bierbaum et al. (section 4), in its order:
-parallelism, face size, mutual visibility, face distance. A filter returns 0 to reject a pair or a positive
-value to accept it; an accepted pair's score is the sum of its filter outputs. An optional fifth filter,
+Every pair of faces that could pass (``candidate_pairs``, an exact bound: not all F² pairs are formed) goes
+through the filter pipeline of Bierbaum et al. (section 4), in its order: parallelism, face size, mutual
+visibility, face distance. A filter returns 0 to reject a pair or a positive value to accept it; an accepted
+pair's score is the sum of its filter outputs. An optional fifth filter,
 approach, rejects pairs whose grasp axis is nearly parallel to the approach hint (the hand could not come in
 along the hint perpendicular to the axis, e.g. a bottom face resting on a support); ``min_axis_tilt = 0``
 switches it off and leaves the paper's pipeline alone.
@@ -24,6 +25,7 @@ import math
 import time
 
 import numpy as np
+from scipy.spatial import cKDTree
 import shapely
 from shapely.geometry import Polygon
 
@@ -310,16 +312,35 @@ def evaluate_pairs(faces, pairs, params, object_centre=None):
             for k in range(len(pair['a']))]
 
 
+def candidate_pairs(faces, params):
+    """The face index pairs (i < j, in order) that parallelism and face distance could accept, found without
+    forming all F² pairs: nearly opposing normals, and centres at most ``max_width`` plus both faces' radii apart.
+
+    The bound is exact, not a heuristic: a pair's grasp points lie on one line along its axis inside both faces'
+    outlines (through the centroid of their overlap), so they are at most the width apart and each within its
+    face's radius (the farthest outline vertex from its centre) of that centre.
+    """
+    if len(faces) < 2:
+        return np.zeros((0, 2), dtype=int)
+    centres, normals = _planes(faces)
+    radii = np.array([np.linalg.norm(boundary - centre, axis=1).max(initial=0.0)
+                      for boundary, centre in zip(face_boundaries(faces), centres)])
+    pairs = cKDTree(centres).query_pairs(params.max_width + 2.0 * radii.max() + 1e-9, output_type='ndarray')
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    a, b = pairs[:, 0], pairs[:, 1]
+    near = np.linalg.norm(centres[a] - centres[b], axis=1) <= params.max_width + radii[a] + radii[b] + 1e-9
+    opposing = -_dot(normals[a], normals[b]) > math.cos(params.max_parallel_angle)
+    return pairs[near & opposing]
+
+
 def plan_grasps(points, normals, params=GraspParameters(), max_results=None):
     """Faces and ranked affordances (best score plus centre term first, ties by face indices) of an oriented
     point set."""
     start = time.perf_counter()
     faces = grow_faces(points, normals, params.face_parameters(), params.outline_radius)
-    _, normals_matrix = _planes(faces)
-    # Only nearly opposing normals can pass the parallelism filter; this prunes the O(F^2) pairs cheaply.
-    opposing = np.argwhere(np.triu(-normals_matrix @ normals_matrix.T > math.cos(params.max_parallel_angle), 1))
-    centre = occupied_centroid(points, params.centre_cell) if len(opposing) else None
-    affordances = evaluate_pairs(faces, opposing, params, centre)
+    pairs = candidate_pairs(faces, params)
+    centre = occupied_centroid(points, params.centre_cell) if len(pairs) else None
+    affordances = evaluate_pairs(faces, pairs, params, centre)
     affordances.sort(key=lambda x: (-x.rank_key, x.face_a, x.face_b))
     if max_results is not None:
         affordances = affordances[:max_results]

@@ -6,7 +6,7 @@ refitted (least squares) as the face grows, so a gently curved surface splits in
 instead of one region wrapping round it. Seeds are taken in order of local flatness, which is deterministic.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -144,10 +144,17 @@ def grow_faces(points, normals, params=FaceParameters(), outline_radius=0.0):
     """Planar faces of the oriented point set (points, normals N×3), largest first.
 
     ``outline_radius`` grows each face's boundary polygon (half the spacing the contacts sample the surface at).
-    Every point belongs to at most one face.
+    Every point belongs to at most one face; of points repeated exactly, only the first.
     """
     points = np.asarray(points, dtype=float)
     normals = np.asarray(normals, dtype=float)
+    # Exact repeats add nothing to a face, but they tie in the nearest-neighbour query: each links to the same
+    # few, whose degree (the padded neighbour array's width) then grows to the number of repeats.
+    _, first = np.unique(points, axis=0, return_index=True)
+    if len(first) < len(points):
+        kept = np.sort(first)
+        return [replace(face, members=kept[face.members])
+                for face in grow_faces(points[kept], normals[kept], params, outline_radius)]
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
     graph = neighbour_graph(points, params.neighbour_count, params.neighbour_radius)
     # Flat neighbourhoods first: seeds whose neighbours agree with their normal grow the cleanest faces.

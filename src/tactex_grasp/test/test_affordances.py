@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from shapely.geometry import box as shapely_box
 
-from tactex_grasp.affordances import (GraspParameters, check_parameters, evaluate_pairs, face_distance, face_size,
-                                      grasping_frames, mutual_visibility, parallelism, plan_grasps, with_overrides)
-from tactex_grasp.faces import Face, face_boundaries, plane_basis
+from tactex_grasp.affordances import (GraspParameters, candidate_pairs, check_parameters, evaluate_pairs, face_distance,
+                                      face_size, grasping_frames, mutual_visibility, parallelism, plan_grasps,
+                                      with_overrides)
+from tactex_grasp.faces import Face, face_boundaries, grow_faces, plane_basis
 
 
 def square_face(centre, normal, half=0.02, offset=(0.0, 0.0)):
@@ -93,6 +94,22 @@ def test_box_affordances_are_the_opposing_side_pairs_ranked_by_score(sample_box)
     assert best.width == pytest.approx(0.06, abs=0.003)
     vertical = plan_grasps(points, normals, GraspParameters(max_width=0.1, min_axis_tilt=0.0))
     assert sorted(round(a.width, 2) for a in vertical.affordances) == [0.05, 0.06, 0.09]
+
+
+def test_the_candidate_pairs_lose_no_affordance_of_all_pairs_and_skip_the_far_ones(sample_box):
+    # Two boxes 30 cm apart: no pinch spans them, and their faces' pairs are not even formed.
+    points, normals = sample_box((0.09, 0.06, 0.05), 3000, seed=2)
+    points, normals = np.vstack([points, points + [0.3, 0.0, 0.0]]), np.vstack([normals, normals])
+    params = GraspParameters(max_width=0.1, min_axis_tilt=0.0)
+    faces = grow_faces(points, normals, params.face_parameters(), params.outline_radius)
+    every_pair = [(i, j) for i in range(len(faces)) for j in range(i + 1, len(faces))]
+    everything = evaluate_pairs(faces, every_pair, params)
+    candidates = candidate_pairs(faces, params)
+    assert len(everything) == 6  # three opposing side pairs per box
+    assert [(x.face_a, x.face_b, x.score) for x in evaluate_pairs(faces, candidates, params)] == \
+        [(x.face_a, x.face_b, x.score) for x in everything]
+    opposing = sum(1 for i, j in every_pair if faces[i].normal @ faces[j].normal < -math.cos(params.max_parallel_angle))
+    assert len(candidates) == opposing // 2  # the same box's pairs only, not the other box's
 
 
 def test_overrides_and_parameter_checks():

@@ -1,5 +1,7 @@
 """Region growing on synthetic oriented point sets."""
 
+import tracemalloc
+
 import numpy as np
 
 from tactex_grasp.faces import FaceParameters, fit_planes, grow_faces, plane_basis
@@ -60,3 +62,17 @@ def test_curved_surface_splits_into_near_planar_faces():
     assert len(faces) >= 6
     for face in faces:
         assert np.all(normals[face.members] @ face.normal >= np.cos(params.max_angle) - 1e-9)
+
+
+def test_exact_repeats_join_no_face_and_cost_no_square_memory(sample_box):
+    points, normals = sample_box((0.09, 0.06, 0.05), 1500, seed=4)
+    repeated = np.vstack([points, points[:1].repeat(3000, axis=0)])
+    normals_repeated = np.vstack([normals, normals[:1].repeat(3000, axis=0)])
+    tracemalloc.start()
+    faces = grow_faces(repeated, normals_repeated)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    # 3000 repeats of one point all linked to the same few would pad the neighbour array to 4500 x 3000 entries.
+    assert peak < 20e6
+    expected = grow_faces(points, normals)
+    assert [face.members.tolist() for face in faces] == [face.members.tolist() for face in expected]

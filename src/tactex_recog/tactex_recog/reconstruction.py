@@ -25,6 +25,9 @@ from tactex_common.bounds import MAX_COORDINATE
 from tactex_recog.superquadric import SAMPLING_RESOLUTION, sample_surface
 
 MIN_POINTS = 20
+# A touched object spans at least this much [m]; open3d's Poisson kills the process on a set spanning nearly
+# nothing (one place repeated, nanometres, subnormal coordinates) instead of raising.
+MIN_EXTENT = 1e-3
 
 
 @dataclass(frozen=True)
@@ -77,8 +80,9 @@ def check_oriented_points(points, normals, minimum, maximum=None):
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     if np.any(length < 1e-9):
         raise ValueError('normals contain zero vectors')
-    if not np.ptp(points, axis=0).max() > 0.0:  # open3d's Poisson crashes the process on a single place
-        raise ValueError('points are all identical')
+    extent = float(np.ptp(points, axis=0).max())
+    if not extent >= MIN_EXTENT:
+        raise ValueError(f'points span {extent:.3g} m, less than {MIN_EXTENT:g} m: no surface of a touched object')
     return points, normals / length
 
 

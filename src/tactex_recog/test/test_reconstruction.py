@@ -69,9 +69,12 @@ def test_poisson_rejects_bad_input(rng, synthetic):
         poisson_surface(points, normals, PoissonConfig(density_quantile=float('nan')))
     with pytest.raises(ValueError, match='prior_gap'):
         poisson_surface(points, normals, PoissonConfig(prior_gap=0.0))
-    # One place repeated (open3d's Poisson would kill the process on it, not raise).
-    with pytest.raises(ValueError, match='identical'):
-        poisson_surface(np.zeros((60, 3)), normals[:60])
+    # One place repeated, or a spread of nanometres far out or of subnormal coordinates: open3d's Poisson
+    # would kill the process on them, not raise.
+    tiny = np.random.default_rng(3).uniform(-1.0, 1.0, (60, 3))
+    for place in (np.zeros((60, 3)), 999.0 + 1e-9 * tiny, 1e-40 * tiny):
+        with pytest.raises(ValueError, match='less than 0.001 m'):
+            poisson_surface(place, normals[:60])
     # Finite but far: open3d's Poisson would kill the process on float32's largest values.
     with pytest.raises(ValueError, match='beyond 1000 m'):
         poisson_surface(points + 3e38, normals)
