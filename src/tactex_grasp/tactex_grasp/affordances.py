@@ -164,6 +164,13 @@ def parallelism(normals_a, normals_b, params):
     return np.maximum(0.0, 1.0 - angle / params.max_parallel_angle)
 
 
+def face_away(centres_a, normals_a, centres_b, normals_b):
+    """Whether each face's outward normal points away from the other face: fingers pressing each face inward
+    then squeeze toward the other one. Two walls of a slot or cavity face each other and are rejected."""
+    between = centres_b - centres_a
+    return (_dot(normals_a, between) < 0.0) & (_dot(normals_b, between) > 0.0)
+
+
 def face_size(areas_a, areas_b, params):
     """a / (a + min_face_area) of the smaller area a, when both lie within [min_face_area, max_face_area]."""
     small, large = np.minimum(areas_a, areas_b), np.maximum(areas_a, areas_b)
@@ -173,7 +180,7 @@ def face_size(areas_a, areas_b, params):
 
 def grasping_frames(centres_a, normals_a, centres_b, normals_b):
     """The grasping planes: (unit grasp axes from face a toward face b, origins midway, in-plane bases M×2×3)."""
-    # The mean of one normal and the other's reverse; sensed normals may point in or out, so orient by the centres.
+    # The mean of one normal and the other's reverse, oriented from face a toward face b.
     axes = normals_a - normals_b
     axes /= np.linalg.norm(axes, axis=-1, keepdims=True)
     axes *= np.where(_dot(centres_b - centres_a, axes) < 0, -1.0, 1.0)[..., None]
@@ -277,7 +284,8 @@ def evaluate_pairs(faces, pairs, params, object_centre=None):
     a, b = pairs[:, 0], pairs[:, 1]
     pair = {'a': a, 'b': b, 'parallelism': parallelism(normals[a], normals[b], params),
             'face_size': face_size(areas[a], areas[b], params)}
-    pair = _keep(pair, (pair['parallelism'] > 0) & (pair['face_size'] > 0))
+    outside = face_away(centres[a], normals[a], centres[b], normals[b])
+    pair = _keep(pair, (pair['parallelism'] > 0) & (pair['face_size'] > 0) & outside)
     if not len(pair['a']):
         return []
     a, b = pair['a'], pair['b']

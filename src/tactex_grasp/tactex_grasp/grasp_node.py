@@ -37,7 +37,7 @@ class GraspNode(Node):
                                 f'Planner threshold {name} (default derived from the hand URDF).',
                                 minimum=0.0, maximum=1e3) for name in PARAMETER_NAMES}
         values['approach_hint'] = tuple(declare(self, 'approach_hint', list(defaults.approach_hint),
-                                                'Direction the hand prefers to approach in (world).'))
+                                                'Direction the hand prefers to approach in (in world_frame).'))
         self._defaults = replace_parameters(defaults, values)
         error = check_parameters(self._defaults)
         if error:
@@ -51,7 +51,8 @@ class GraspNode(Node):
         if self._min_points > self._max_points:
             raise ValueError(f"parameter 'min_points' ({self._min_points}) exceeds 'max_points' "
                              f'({self._max_points}): every request would be refused')
-        self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of the markers.')
+        self._frame_id = declare(self, 'world_frame', 'world', 'Frame of the request clouds, the approach hint, '
+                                 'the affordances and the markers.')
         self._latest = None
         self.create_subscription(PointCloud2, 'contact_cloud', self._on_cloud, LOCKSTEP)
         self._markers_pub = self.create_publisher(MarkerArray, 'grasp_markers', _MARKER_QOS)
@@ -77,6 +78,12 @@ class GraspNode(Node):
                 response.message = 'empty request cloud and no contact_cloud received yet'
                 return response
             cloud = self._latest
+        frame = cloud.header.frame_id or self._frame_id
+        if frame != self._frame_id:
+            response.message = (f"cloud in frame '{frame}', the approach hint in '{self._frame_id}' (parameter "
+                                'world_frame): transform the cloud first')
+            return response
+        response.header = Header(stamp=cloud.header.stamp, frame_id=frame)
         try:
             points, normals, _, _ = cloud_from_msg(cloud)
         except ValueError as error:
@@ -97,8 +104,7 @@ class GraspNode(Node):
         response.success = True
         response.message = (f'{len(result.affordances)} affordances from {len(result.faces)} faces of '
                             f'{len(points)} points in {response.compute_time * 1e3:.0f} ms')
-        header = Header(stamp=cloud.header.stamp, frame_id=cloud.header.frame_id or self._frame_id)
-        self._markers_pub.publish(markers(response.affordances, header))
+        self._markers_pub.publish(markers(response.affordances, response.header))
         return response
 
 

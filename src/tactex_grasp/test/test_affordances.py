@@ -65,6 +65,14 @@ def test_face_distance_keeps_widths_within_the_spread():
     assert outputs[2] > outputs[3] > 0.0
 
 
+def test_only_faces_whose_outward_normals_point_apart_are_pinched():
+    outside = [square_face([0.0, -0.03, 0.25], [0, -1, 0]), square_face([0.0, 0.03, 0.25], [0, 1, 0])]
+    # The two walls of a 6 cm slot: the same planes, their outward normals facing each other across the gap.
+    slot = [square_face([0.0, -0.03, 0.25], [0, 1, 0]), square_face([0.0, 0.03, 0.25], [0, -1, 0])]
+    assert len(evaluate_pairs(outside, [(0, 1)], PARAMS)) == 1
+    assert evaluate_pairs(slot, [(0, 1)], PARAMS) == []
+
+
 def test_grasp_points_are_the_overlap_centre_on_each_face():
     a = square_face([0.0, -0.03, 0.25], [0, -1, 0], half=0.02)
     b = square_face([0.01, 0.03, 0.26], [0, 1, 0], half=0.02)

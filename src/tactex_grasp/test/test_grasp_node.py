@@ -50,6 +50,18 @@ def test_valid_request_gets_ranked_affordances(node_client):
                                        best.face_distance, best.approach_filter))
     assert best.width == pytest.approx(0.06, abs=0.004)
     assert len(best.boundary_a) >= 3 and response.point_count == 2000
+    assert response.header.frame_id == 'world'
+
+
+def test_a_cloud_in_another_frame_is_refused_naming_both_frames(node_client):
+    process, executor, client = node_client
+    cloud = _box_cloud(300)
+    cloud.header.frame_id = 'camera'
+    response = _call(executor, client, GetGraspAffordances.Request(cloud=cloud))
+    assert not response.success and "'camera'" in response.message and "'world'" in response.message
+    cloud.header.frame_id = ''  # taken as the node's world_frame
+    response = _call(executor, client, GetGraspAffordances.Request(cloud=cloud))
+    assert response.success and response.header.frame_id == 'world', response.message
 
 
 def test_named_failures(node_client):

@@ -1,5 +1,5 @@
 # One symbolic parallel grasp: a pair of opposing planar faces of the oriented contact point set.
-# Face a takes the thumb, face b the opposing fingers. World frame, metres.
+# Face a takes the thumb, face b the opposing fingers. In the frame of the response's header, metres.
 uint32 face_a                          # index of face a in the planner's face list of this request
 uint32 face_b                          # index of face b
 geometry_msgs/Vector3 normal_a         # outward unit normal of face a's fitted plane
