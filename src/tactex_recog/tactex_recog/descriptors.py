@@ -109,7 +109,12 @@ def spherical_harmonic_spectrum(points, config=DescriptorConfig()):
 
 
 def superquadric_block(fit):
-    """Sizes sorted longest first, then ε1, ε2 of a :class:`~tactex_recog.superquadric.SuperquadricFit`."""
+    """Sizes sorted longest first, then ε1, ε2 of a :class:`~tactex_recog.superquadric.SuperquadricFit`.
+
+    Sorted without their axes because fits of one boxy object (ε1 ≈ ε2) take any of its axes as z. The exponents
+    then no longer say which size they shape, so a round cylinder and an elliptic one of the same sizes share
+    this block; the shape distributions and the spherical spectrum tell them apart.
+    """
     return np.concatenate([np.sort(fit.model.sizes)[::-1], fit.model.epsilons])
 
 

@@ -98,7 +98,6 @@ class SuperquadricFit:
     model: Superquadric
     error: float
     inlier_fraction: float
-    evaluations: int
 
 
 def _signed_power(value, exponent):
@@ -253,8 +252,9 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
     ``outlier_scale`` [m] is the soft threshold of the robust loss (default 1.5 % of the point set's
     extent). ``local_starts`` moment guesses (the lowest-cost ones) join the evolution's best as starts of
     short local descents. Deterministic for a given ``seed``. Raises ValueError for too few or non-finite
-    points. Returns a :class:`SuperquadricFit`; its ``error`` is the mean radial distance of the inliers
-    (points within 3 × outlier_scale of the model).
+    points. Returns a :class:`SuperquadricFit`; its ``error`` is the mean radial distance of the inliers and
+    ``inlier_fraction`` their share: the points closer to the model than three robust standard deviations of
+    the radial distances (3 × 1.4826 × their median), that threshold clipped to [0.2, 3] × outlier_scale.
     """
     points = np.asarray(points, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3:
@@ -307,7 +307,6 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
                               x_scale='jac', max_nfev=8) for x0 in [search.x, *best_guesses]]
     ends = [np.clip(_fold(descent.x), lower, upper) for descent in descents]
     start = min(ends, key=lambda x: _population_cost(x[:, None], *sample, cap)[0])
-    evaluations = search.nfev + sum(descent.nfev for descent in descents)
 
     # Cauchy loss on every point (it all but ignores gross outliers), then a soft-L1 refit on the inliers it
     # finds, whose threshold follows the residual spread (MAD) rather than a guess of the noise.
@@ -317,18 +316,15 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
     radial = Superquadric.from_vector(refined.x).radial_distance(points)
     threshold = float(np.clip(3.0 * 1.4826 * np.median(radial), 0.2 * scale, 3.0 * scale))
     inliers = radial < threshold
-    evaluations += refined.nfev
     if inliers.sum() >= MIN_POINTS:
         refined = least_squares(_residuals, refined.x,
                                 args=(points[inliers], None if normals is None else normals[inliers]),
                                 loss='soft_l1', f_scale=threshold, **arguments)
-        evaluations += refined.nfev
     model = Superquadric.from_vector(refined.x)
     radial = model.radial_distance(points)
     inliers = radial < threshold
     error = float(radial[inliers].mean()) if np.any(inliers) else float(radial.mean())
-    return SuperquadricFit(model=model, error=error, inlier_fraction=float(inliers.mean()),
-                           evaluations=int(evaluations))
+    return SuperquadricFit(model=model, error=error, inlier_fraction=float(inliers.mean()))
 
 
 SAMPLING_RESOLUTION = 96
