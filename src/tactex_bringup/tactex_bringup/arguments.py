@@ -32,6 +32,14 @@ def positive_int(text):
     return value
 
 
+def positive_int32(text):
+    """An integer in [1, 2^31): a count sent in an int32 message field, which a larger one would wrap."""
+    value = positive_int(text)
+    if value >= 2**31:
+        raise argparse.ArgumentTypeError(f'must be below 2^31, got {text}')
+    return value
+
+
 def seed(text):
     """A seed in [0, 2^31)."""
     value = int(text)

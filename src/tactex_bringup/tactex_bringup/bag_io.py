@@ -4,8 +4,11 @@ Bags are written with ``rosbags`` so that every topic carries a full ``ros2msg``
 project's own interfaces, and can be read back by ``rosbags``, ``mcap_ros2`` and Foxglove alike.
 """
 
+from contextlib import contextmanager
 import json
 import os
+import re
+import struct
 import sys
 from pathlib import Path
 
@@ -13,9 +16,43 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
+from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import parse_qos
+from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.base import TypesysError
+
+try:  # the zstd module rosbags decompresses chunks with
+    from compression.zstd import ZstdError
+except ImportError:
+    from backports.zstd import ZstdError
+
+# What reading damaged bytes raises in rosbags, its decompressors (lz4: RuntimeError) and the CDR decoder: garbage
+# lengths and offsets also end in overflows, failed allocations and bad seeks.
+DECODING_ERRORS = (ReaderError, SerdeError, ZstdError, RuntimeError, struct.error, ValueError, ArithmeticError,
+                   LookupError, EOFError, MemoryError, OSError)
+
+
+class BagError(ValueError):
+    """A bag that cannot be used (missing, not a rosbag2 bag, damaged); the message names it and says why."""
+
+
+def one_line(error):
+    """``error``'s message in one line: its unindented lines, and the last 'line N, column M' of the indented ones
+    (a YAML error draws the offending text between them)."""
+    lines = str(error).splitlines()
+    text = '; '.join(line for line in lines if line and not line[0].isspace()) or type(error).__name__
+    positions = re.findall(r'line \d+, column \d+', '\n'.join(line for line in lines if line[:1].isspace()))
+    return f'{text} ({positions[-1]})' if positions else text
+
+
+@contextmanager
+def reading(bag):
+    """Within it, what reading the damaged bag ``bag`` raises becomes one BagError naming it."""
+    try:
+        yield
+    except DECODING_ERRORS as error:
+        raise BagError(f'bag {bag} is not readable: {one_line(error)}') from None
 
 
 def topic_selected(topic, prefixes, include_hidden=False):
@@ -128,15 +165,16 @@ def read_messages_rosbags(path, typestore=None):
     """
     if typestore is None:
         typestore = build_typestore()
-    with Reader(path) as reader:
+    with reading(path), Reader(path) as reader:
         for connection, timestamp, rawdata in reader.messages():
             yield connection.topic, connection.msgtype, timestamp, \
                 typestore.deserialize_cdr(rawdata, connection.msgtype)
 
 
 def _topic_messages(path, name, msgtype):
-    """Raw (connection, data) of the topics whose last name segment is ``name``, in log order."""
-    with Reader(path) as reader:
+    """Raw (connection, data) of the topics whose last name segment is ``name``, in log order; BagError when the
+    bag cannot be read."""
+    with reading(path), Reader(path) as reader:
         connections = [c for c in reader.connections if c.topic.rsplit('/', 1)[-1] == name
                        and (msgtype is None or c.msgtype == msgtype)]
         if not connections:
@@ -150,7 +188,13 @@ def topic_messages(path, name, typestore=None, msgtype=None):
     read. ``msgtype`` optionally restricts the match to one type."""
     typestore = typestore or build_typestore()
     for connection, data in _topic_messages(path, name, msgtype):
-        yield typestore.deserialize_cdr(data, connection.msgtype)
+        yield _decoded(path, typestore, data, connection.msgtype)
+
+
+def _decoded(path, typestore, data, msgtype):
+    """One message of the bag at ``path`` decoded; BagError naming the bag when its bytes do not decode."""
+    with reading(path):
+        return typestore.deserialize_cdr(data, msgtype)
 
 
 def last_message(path, name, typestore=None, msgtype=None):
@@ -164,15 +208,21 @@ def last_message(path, name, typestore=None, msgtype=None):
         pass
     if last is None:
         return None
-    return (typestore or build_typestore()).deserialize_cdr(last[1], last[0].msgtype)
+    return _decoded(path, typestore or build_typestore(), last[1], last[0].msgtype)
 
 
 def final_cloud(path):
     """(points, normals, stamps, sensor ids) of the bag's last contact_cloud (see cloud_from_msg); None when it
-    has none. Only that topic is decoded, as a standard type, so bags of older custom interfaces still read."""
+    has none; BagError naming the bag when it cannot be read or the cloud is malformed. Only that topic is decoded,
+    as a standard type, so bags of older custom interfaces still read."""
     from tactex_common.conversions import cloud_from_msg
     msg = last_message(path, 'contact_cloud', get_typestore(Stores.ROS2_JAZZY), 'sensor_msgs/msg/PointCloud2')
-    return None if msg is None else cloud_from_msg(msg)
+    if msg is None:
+        return None
+    try:
+        return cloud_from_msg(msg)
+    except ValueError as error:
+        raise BagError(f'bag {path}: bad contact_cloud: {error}') from None
 
 
 # The summary keys that place the true object: a run's scene, for metrics, reports and the grasp lift test.
@@ -202,7 +252,7 @@ def read_summary(bag, required=()):
 def first_message(path, name, typestore=None, msgtype=None):
     """The first message of topic ``*/name`` in the bag at ``path``, decoded; None when there is none."""
     for connection, data in _topic_messages(path, name, msgtype):
-        return (typestore or build_typestore()).deserialize_cdr(data, connection.msgtype)
+        return _decoded(path, typestore or build_typestore(), data, connection.msgtype)
     return None
 
 

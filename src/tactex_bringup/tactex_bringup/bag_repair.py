@@ -3,9 +3,11 @@
 A SIGKILLed recorder leaves ``<bag>/<name>.mcap`` without summary or footer, possibly cut inside a record,
 and no ``metadata.yaml``. Every record up to the last complete one is still valid MCAP, so the file is read
 sequentially, schemas, channels and messages are kept in file order, and a new, closed rosbag2 (version 9,
-zstd-chunked MCAP) is written in its place. The original is kept as ``<name>.mcap.damaged``.
+zstd-chunked MCAP) is written in its place. The original is kept as ``<name>.mcap.damaged``. A bag whose
+metadata.yaml does not parse or count the file's messages, or whose chunks do not decode, is rewritten so too.
 """
 
+from collections import Counter
 import io
 from pathlib import Path
 import shutil
@@ -18,13 +20,13 @@ from mcap.opcode import Opcode
 from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import MAGIC_SIZE, breakup_chunk
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import get_types_from_msg
 from rosbags.typesys.base import TypesysError
 import zstandard
 
-from tactex_bringup.bag_io import build_typestore
+from tactex_bringup.bag_io import DECODING_ERRORS, build_typestore, one_line
 
 DAMAGED_SUFFIX = '.damaged'
 MAGIC = b'\x89MCAP0\r\n'
@@ -45,15 +47,43 @@ def bag_file(path):
     return files[0]
 
 
-def is_intact(mcap_path):
-    """True when ``metadata.yaml`` sits next to ``mcap_path`` and the file ends with a readable summary."""
-    if not (Path(mcap_path).parent / 'metadata.yaml').is_file():
-        return False
+def damage(mcap_path):
+    """Why the bag of the MCAP file ``mcap_path`` needs a repair, or None when it is intact: its metadata.yaml
+    parses and counts the messages the file holds, the file ends with a summary, and every chunk decodes.
+
+    Raises BagRepairError naming the file when it does not start with the MCAP magic (empty, or another kind of
+    file): nothing in it can be recovered.
+    """
+    mcap_path = Path(mcap_path)
+    with open(mcap_path, 'rb') as stream:
+        if stream.read(MAGIC_SIZE) != MAGIC:
+            raise BagRepairError(f'{mcap_path}: not an MCAP file (no MCAP magic at its start); nothing to recover')
+    bag = mcap_path.parent
+    if not (bag / 'metadata.yaml').is_file():
+        return 'no metadata.yaml'
     try:
         with open(mcap_path, 'rb') as stream:
-            return make_reader(stream).get_summary() is not None
-    except (McapError, OSError, ValueError, EOFError, struct.error):
-        return False
+            if make_reader(stream).get_summary() is None:
+                return f'{mcap_path.name} has no summary'
+    except (McapError, OSError, ValueError, EOFError, struct.error) as error:
+        return f'{mcap_path.name} has no readable summary ({error})'
+    try:
+        reader = Reader(bag)
+        reader.open()
+    except DECODING_ERRORS as error:
+        return f'metadata.yaml: {one_line(error)}'
+    try:
+        counted = Counter()
+        for connection in reader.connections:
+            counted[connection.topic] += connection.msgcount
+        held = Counter(connection.topic for connection, _, _ in reader.messages())  # decodes every chunk
+    except DECODING_ERRORS as error:
+        return f'{mcap_path.name}: a chunk does not decode ({one_line(error)})'
+    finally:
+        reader.close()
+    if held != counted:
+        return f'metadata.yaml counts {counted.total()} messages, {mcap_path.name} holds {held.total()}'
+    return None
 
 
 class Salvage:
@@ -170,15 +200,17 @@ def _rewrite(source, target_dir, typestore):
 def repair_bag(path, typestore=None):
     """Rewrite the bag directory ``path`` from the readable part of its damaged ``.mcap`` file.
 
-    Returns ``dict(repaired, recovered, topics, valid_bytes, dropped_bytes, damaged, reason)``: whether a
-    repair was done, messages recovered, their count per topic, the bytes of the old file that were used
-    and dropped, the path the old file was kept at, and why reading stopped. An intact bag (metadata.yaml
-    and a summary) is left untouched (``repaired`` False). The old file is renamed, never deleted; a
-    ``.damaged`` file from an earlier repair is never overwritten.
+    Returns ``dict(repaired, damage, recovered, topics, valid_bytes, dropped_bytes, damaged, reason)``: whether
+    a repair was done and why it was needed (see :func:`damage`), messages recovered, their count per topic, the
+    bytes of the old file that were used and dropped, the path the old file was kept at, and why reading stopped
+    (None at the end of a complete data section). An intact bag is left untouched (``repaired`` False); a file
+    without the MCAP magic is a BagRepairError. The old file is renamed, never deleted; a ``.damaged`` file from
+    an earlier repair is never overwritten.
     """
     source = bag_file(path)
-    if is_intact(source):
-        return {'repaired': False, 'recovered': 0, 'topics': {}, 'valid_bytes': source.stat().st_size,
+    why = damage(source)
+    if why is None:
+        return {'repaired': False, 'damage': None, 'recovered': 0, 'topics': {}, 'valid_bytes': source.stat().st_size,
                 'dropped_bytes': 0, 'damaged': None, 'reason': 'intact'}
     damaged = source.with_name(source.name + DAMAGED_SUFFIX)
     if damaged.exists():
@@ -196,5 +228,5 @@ def repair_bag(path, typestore=None):
         (staging / source.stem / 'metadata.yaml').replace(source.parent / 'metadata.yaml')
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    return {'repaired': True, 'recovered': sum(counts.values()), 'topics': counts, 'valid_bytes': end,
+    return {'repaired': True, 'damage': why, 'recovered': sum(counts.values()), 'topics': counts, 'valid_bytes': end,
             'dropped_bytes': size - end, 'damaged': str(damaged), 'reason': reason}

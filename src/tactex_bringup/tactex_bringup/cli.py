@@ -248,8 +248,9 @@ def main(argv=None):
     except GraphError as error:
         print(f'tactex: error: {error}', file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print('tactex: interrupted; the graph was stopped and the bag finalised', file=sys.stderr)
+    except KeyboardInterrupt:  # only explore runs a graph and records a bag
+        print('tactex: interrupted' + ('; the graph was stopped and the bag finalised' if args.command == 'explore'
+                                       else ''), file=sys.stderr)
         return 130
 
 

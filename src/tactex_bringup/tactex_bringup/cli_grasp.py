@@ -30,7 +30,7 @@ def register(subparsers):
     """Add the ``grasps`` and ``grasp-test`` sub-commands."""
     grasps = subparsers.add_parser('grasps', help='grasp affordances of a bag\'s final point set')
     grasps.add_argument('bag', help='bag directory of an exploration')
-    grasps.add_argument('--top', type=arguments.positive_int, default=5, help='show this many affordances')
+    grasps.add_argument('--top', type=arguments.positive_int32, default=5, help='show this many affordances')
     grasps.add_argument('--report', help='write grasps.png into this directory')
     grasps.add_argument('--json', help='write the ranked list (score, filters, grasp points) to this file')
     grasps.add_argument('--live', action='store_true',
@@ -61,16 +61,14 @@ def register(subparsers):
 
 # ---- shared -------------------------------------------------------------------------------------------------
 def final_point_set(bag):
-    """(points, normals) of the last contact_cloud message of ``bag``; InputError when there is none."""
+    """(points, normals) of the last contact_cloud message of ``bag``; InputError when there is none, BagError
+    naming it when it cannot be read."""
     from tactex_bringup.bag_io import final_cloud
 
     path = Path(bag)
     if not (path / 'metadata.yaml').is_file():
         raise InputError(f'not a bag directory: {bag}')
-    try:
-        cloud = final_cloud(path)
-    except Exception as error:  # rosbags raises many kinds for a damaged bag  # noqa: BLE001
-        raise InputError(f'cannot read bag {bag}: {error}') from None
+    cloud = final_cloud(path)
     if cloud is None:
         raise InputError(f'bag {bag} holds no contact_cloud message')
     return cloud[0], cloud[1]
@@ -157,10 +155,12 @@ def _error(message):
 def grasps_command(args, console):
     """``tactex grasps BAG``: print (and optionally save) the ranked grasp affordances."""
     try:
+        if args.json:
+            arguments.require_output_file(args.json, '--json')
+        if args.report:
+            arguments.require_output_directory(args.report, '--report')
         points, normals = final_point_set(args.bag)
-        if args.report and Path(args.report).exists() and not Path(args.report).is_dir():
-            raise InputError(f'--report {args.report} is not a directory')
-    except InputError as error:
+    except ValueError as error:  # an unusable bag (InputError, BagError) or output path
         _error(f'tactex grasps: {error}')
         return EXIT_USAGE
     with tempfile.TemporaryDirectory(prefix='tactex-grasps-') as log_dir:
@@ -184,8 +184,7 @@ def grasps_command(args, console):
                       f"{_fmt(r['grasp_points'][0])} | {_fmt(r['grasp_points'][1])}")
     console.print(table)
     if args.json:
-        Path(args.json).write_text(json.dumps([{k: v for k, v in r.items() if k != 'boundaries'} for r in records],
-                                              indent=2))
+        _write_json(args.json, [{k: v for k, v in r.items() if k != 'boundaries'} for r in records])
     if args.report:
         from tactex_grasp.report import render
         Path(args.report).mkdir(parents=True, exist_ok=True)
@@ -193,6 +192,12 @@ def grasps_command(args, console):
         render(target, points, records, title=f'{Path(args.bag).name}: {len(records)} grasp affordances')
         console.print(f'report: {target}')
     return 0
+
+
+def _write_json(path, data):
+    """Write ``data`` to the output file ``path`` checked before the run, making its missing directories."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(data, indent=2))
 
 
 def _fmt(vector):
@@ -217,6 +222,7 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
     top 3 when one of the three best lifts), and per-trial outcomes.
     """
     from tactex_bringup.bag_io import SCENE_KEYS, read_summary
+    from tactex_bringup.evaluation import scene_from_summary
     from tactex_grasp.affordances import plan_grasps
     from tactex_grasp.execution import TrialConfig, run_trial
     from tactex_grasp.hand_model import PinchModel, default_parameters
@@ -228,14 +234,14 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
     error = validate_points(points, normals, DEFAULT_MIN_POINTS, DEFAULT_MAX_POINTS)
     if error:
         raise InputError(f'bag {bag}: {error}')
+    scene_object = scene_from_summary(summary, Path(bag) / 'summary.json')
     urdf = str(default_urdf_path())
     pinch, params = planner or (None, None)
     if pinch is None:
         pinch = PinchModel(urdf)
         params = default_parameters(urdf, pinch)
     result = plan_grasps(points, normals, params, max_results=top)
-    scene = (summary['object_mesh'], summary['object_scale'], summary['object_pose']['position'],
-             summary['object_pose']['orientation_xyzw'])
+    scene = (scene_object.mesh_path, scene_object.scale, scene_object.position, scene_object.orientation)
     outcomes = []
     for offset in perturbations(trials, seed):
         ranks = []
@@ -267,10 +273,12 @@ def grasp_test_command(args, console):
         _error(f'tactex grasp-test: --torsional-friction must be a length >= 0 [m], got {args.torsional_friction}')
         return EXIT_USAGE
     try:
+        if args.json:
+            arguments.require_output_file(args.json, '--json')
         report = lift_test(args.bag, args.trials, args.seed, TrialConfig(
             object_mass=args.mass, friction=args.friction, torsional_friction=args.torsional_friction,
             hold_unrestable=not args.no_fixture))
-    except ValueError as error:  # an unusable bag or summary (InputError among them)
+    except ValueError as error:  # an unusable output path, bag or summary (InputError, BagError among them)
         _error(f'tactex grasp-test: {error}')
         return EXIT_USAGE
     table = Table(title=f'grasp test: {args.bag}')
@@ -281,5 +289,5 @@ def grasp_test_command(args, console):
         table.add_row(key, f'{value:.2f}' if isinstance(value, float) else str(value))
     console.print(table)
     if args.json:
-        Path(args.json).write_text(json.dumps(report, indent=2))
+        _write_json(args.json, report)
     return 0

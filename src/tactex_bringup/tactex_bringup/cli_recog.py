@@ -10,27 +10,18 @@ import sys
 
 import numpy as np
 
-EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
+from tactex_bringup import arguments
+from tactex_bringup.bag_io import BagError, final_cloud, read_summary
 
-
-class BagError(ValueError):
-    """A bag that cannot be used; the message names it."""
+EXIT_OK, EXIT_USAGE = 0, 2
 
 
 def last_cloud(bag):
-    """(points N×3, outward normals N×3, stamps N) of the last ``*/contact_cloud`` message of ``bag``."""
-    from rosbags.rosbag2.errors import ReaderError
-
-    from tactex_bringup.bag_io import final_cloud
-
+    """(points N×3, outward normals N×3, stamps N) of the last ``*/contact_cloud`` message of ``bag``; BagError
+    naming it when it is missing, unreadable or has none."""
     if not Path(bag).is_dir():
         raise BagError(f'bag not found: {bag}')
-    try:
-        cloud = final_cloud(bag)
-    except ReaderError as error:
-        raise BagError(f'bag {bag} is not readable: {error}') from None
-    except ValueError as error:
-        raise BagError(f'bag {bag}: bad contact_cloud: {error}') from None
+    cloud = final_cloud(bag)
     if cloud is None:
         raise BagError(f'bag {bag} has no contact_cloud message')
     points, normals, stamps, _ = cloud
@@ -39,7 +30,6 @@ def last_cloud(bag):
 
 def bag_label(bag):
     """The object name in the bag's summary.json (text before any '__' variant suffix), or the bag's name."""
-    from tactex_bringup.bag_io import read_summary
     try:
         name = read_summary(bag, ('object',))['object']
     except ValueError:  # no usable summary
@@ -71,7 +61,7 @@ def register(subparsers):
     analyze.set_defaults(handler=analyze_handler)
 
 
-def _fail(console, message):
+def _fail(message):
     """Report ``message`` as the command's error on stderr (the console is for results) and return exit 2."""
     print(f'tactex: error: {message}', file=sys.stderr)
     return EXIT_USAGE
@@ -93,17 +83,19 @@ def learn_handler(args, console):
 
     db_path = Path(args.db)
     try:
+        arguments.require_output_file(db_path, '--db')  # before the bags are read, not after
         database = ModelDatabase.load(db_path) if db_path.exists() else ModelDatabase()
     except ValueError as error:
-        return _fail(console, str(error))
+        return _fail(str(error))
     for bag in args.bags:
         try:
             model, points, _ = _model(bag)
         except BagError as error:
-            return _fail(console, str(error))
+            return _fail(str(error))
         label = args.label or bag_label(bag)
         database.add(label, model.descriptor, source=str(bag))
         console.print(f'learned {label} from {bag} ({len(points)} contacts)', markup=False, highlight=False)
+    db_path.parent.mkdir(parents=True, exist_ok=True)
     database.save(db_path)
     console.print(f'{db_path}: {len(database.entries)} entries, labels {", ".join(database.labels)}',
                   markup=False, highlight=False)
@@ -115,15 +107,17 @@ def recognize_handler(args, console):
     from tactex_recog.recognition import ModelDatabase
 
     try:
+        if args.json:
+            arguments.require_output_file(args.json, '--json')
         database = ModelDatabase.load(args.db)
         if not database.entries:
             raise ValueError(f'model database {args.db} is empty')
     except ValueError as error:
-        return _fail(console, str(error))
+        return _fail(str(error))
     try:
         model, points, _ = _model(args.bag)
     except BagError as error:
-        return _fail(console, str(error))
+        return _fail(str(error))
     result = database.recognize(model.descriptor)
     answer = {'bag': str(args.bag), 'contacts': int(len(points)), 'label': result.label,
               'confidence': result.confidence,
@@ -133,24 +127,25 @@ def recognize_handler(args, console):
                   + ', '.join(f'{a["label"]} {a["confidence"]:.2f}' for a in answer['alternatives'][:4]),
                   markup=False, highlight=False)
     if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(answer, indent=1), encoding='utf-8')
     return EXIT_OK
 
 
 def analyze_handler(args, console):
     """Write ``analysis.png`` (superquadric over the contacts; the Poisson surface) and ``analysis.json``."""
-    from tactex_bringup.bag_io import read_summary
-    from tactex_bringup.report import REPORT_KEYS
+    from tactex_bringup.report import exploration_report, report_summary
 
     try:
+        arguments.require_output_directory(args.report, '--report')
         model, points, _ = _model(args.bag)
-    except BagError as error:
-        return _fail(console, str(error))
+    except ValueError as error:  # BagError among them
+        return _fail(str(error))
     # a recorded `tactex explore` run (its summary places the object) also gets the scene and coverage curve
     explored = (Path(args.bag) / 'summary.json').is_file()
     if explored:
         try:
-            read_summary(args.bag, REPORT_KEYS)
+            report_summary(args.bag)
         except ValueError as error:
             console.print(f'no scene and coverage curve: {error}', markup=False, highlight=False)
             explored = False
@@ -158,7 +153,7 @@ def analyze_handler(args, console):
     try:
         report.mkdir(parents=True, exist_ok=True)
     except OSError as error:
-        return _fail(console, f'cannot create report directory {report}: {error.strerror}')
+        return _fail(f'cannot create report directory {report}: {error.strerror}')
     sq = model.fit.model
     figures = {'bag': str(args.bag), 'contacts': int(len(points)),
                'superquadric': {'sizes_m': list(sq.sizes), 'epsilons': list(sq.epsilons),
@@ -173,7 +168,6 @@ def analyze_handler(args, console):
                   f'eps={np.round(sq.epsilons, 2)}, Poisson {len(model.mesh.faces)} faces',
                   markup=False, highlight=False)
     if explored:
-        from tactex_bringup.report import exploration_report
         console.print(f'{exploration_report(args.bag, report)}: scene, oriented point set, coverage curve',
                       markup=False, highlight=False)
     return EXIT_OK

@@ -2,17 +2,19 @@
 :func:`register`."""
 
 import argparse
-import math
 import sys
 
 EXIT_USAGE = 2
 
 
 def _rate(text):
-    value = float(text)
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f'must be a number >= 0 (0: as fast as possible), got {text}')
-    return value
+    """A replay speed factor: 0 (as fast as possible) or one in [replay.MIN_RATE, replay.MAX_RATE]."""
+    from tactex_bringup.replay import MAX_RATE, MIN_RATE, check_rate
+    try:
+        return check_rate(float(text))
+    except ValueError:  # not a number, or out of range (ReplayError)
+        raise argparse.ArgumentTypeError(f'must be 0 (as fast as possible) or in [{MIN_RATE:g}, {MAX_RATE:g}], '
+                                         f'got {text}') from None
 
 
 def register(subparsers):
@@ -46,10 +48,13 @@ def bag_repair(args, console):
     except BagRepairError as error:
         return _fail(error)
     if not result['repaired']:
-        console.print(f'{args.dir}: intact, nothing to repair')
+        console.print(f'{args.dir}: intact, nothing to repair', markup=False, highlight=False)
         return 0
-    console.print(f'{args.dir}: recovered {result["recovered"]} messages on {len(result["topics"])} topics '
-                  f'({result["dropped_bytes"]} bytes of a cut tail dropped); original kept as {result["damaged"]}')
+    console.print(f'{args.dir}: damaged: {result["damage"]}', markup=False, highlight=False, soft_wrap=True)
+    console.print(f'recovered {result["recovered"]} messages on {len(result["topics"])} topics from the first '
+                  f'{result["valid_bytes"]} bytes ({result["reason"] or "the data section is complete"}; '
+                  f'{result["dropped_bytes"]} bytes after them not used); original kept as {result["damaged"]}',
+                  markup=False, highlight=False, soft_wrap=True)
     for topic, count in sorted(result['topics'].items()):
         console.print(f'  {topic}: {count}')
     return 0
@@ -57,11 +62,12 @@ def bag_repair(args, console):
 
 def replay_command(args, console):
     """Handler of ``tactex replay BAG``: republish until done (Ctrl-C ends a loop: 130); 2 on a bad input."""
+    from tactex_bringup.bag_io import BagError
     from tactex_bringup.replay import ReplayError, replay_bag
     try:
         replay_bag(args.bag, rate=args.rate, namespace=args.namespace, topics=args.topics, loop=args.loop,
                    log=console.print)
-    except ReplayError as error:
+    except (ReplayError, BagError) as error:
         return _fail(error)
     except KeyboardInterrupt:
         return 130

@@ -6,25 +6,58 @@ contact point; accuracy is the mean distance of the contact points to the surfac
 """
 
 import dataclasses
+import math
 
 import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
+from tactex_bringup.bag_io import SCENE_KEYS
 from tactex_sim.objects import SceneObject
 
 # Fewer samples make coverage too coarse to compare runs (1e-4 resolution).
 MIN_SAMPLE_COUNT = 10_000
 
 
-def scene_from_summary(summary: dict) -> SceneObject:
-    """The SceneObject a run summary describes (object_mesh, object_scale, object_pose), to re-score a bag."""
-    pose = summary['object_pose']
-    scene = SceneObject(name=summary['object'], mesh_path=summary['object_mesh'], scale=float(summary['object_scale']),
-                        position=tuple(pose['position']), orientation=tuple(pose['orientation_xyzw']),
-                        extents=(0.0, 0.0, 0.0))
+def scene_from_summary(summary: dict, source='run summary') -> SceneObject:
+    """The SceneObject a run summary describes (object_mesh, object_scale, object_pose), to re-score a bag.
+
+    Raises ValueError naming ``source`` and the key when one is missing or malformed (ObjectError, a
+    ValueError too, when the mesh does not load).
+    """
+    missing = [key for key in SCENE_KEYS if key not in summary]
+    if missing:
+        raise ValueError(f'{source} lacks {", ".join(missing)}')
+    mesh, scale, pose = summary['object_mesh'], summary['object_scale'], summary['object_pose']
+    if not isinstance(mesh, str) or not mesh:
+        raise ValueError(f'{source}: object_mesh must be the path of a mesh file, got {mesh!r}')
+    if not (is_number(scale) and scale > 0):
+        raise ValueError(f'{source}: object_scale must be a positive number, got {scale!r}')
+    if not isinstance(pose, dict):
+        raise ValueError(f'{source}: object_pose must be an object with position and orientation_xyzw')
+    position = _numbers(pose, 'position', 3, source)
+    orientation = _numbers(pose, 'orientation_xyzw', 4, source)
+    if not any(orientation):
+        raise ValueError(f'{source}: object_pose.orientation_xyzw must be a rotation quaternion, got all zeros')
+    scene = SceneObject(name=str(summary['object']), mesh_path=mesh, scale=float(scale), position=position,
+                        orientation=orientation, extents=(0.0, 0.0, 0.0))
     lower, upper = scene.world_mesh().bounds
     return dataclasses.replace(scene, extents=tuple(float(v) for v in upper - lower))
+
+
+def is_number(value) -> bool:
+    """Whether ``value`` is a finite number as JSON has them (a boolean, which Python counts as an int, is not)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _numbers(pose: dict, key: str, count: int, source) -> tuple:
+    """``pose[key]`` as a tuple of ``count`` floats; ValueError naming ``source`` and the key otherwise."""
+    if key not in pose:
+        raise ValueError(f'{source}: object_pose lacks {key}')
+    value = pose[key]
+    if not (isinstance(value, (list, tuple)) and len(value) == count and all(map(is_number, value))):
+        raise ValueError(f'{source}: object_pose.{key} must be {count} finite numbers, got {value!r}')
+    return tuple(float(v) for v in value)
 
 
 def surface_samples(mesh: trimesh.Trimesh, count: int = 20000, seed: int = 0) -> np.ndarray:

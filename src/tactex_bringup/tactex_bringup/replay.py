@@ -12,12 +12,16 @@ import re
 import time
 
 from rosbags.rosbag2 import Reader
-from rosbags.rosbag2.errors import ReaderError
+
+from tactex_bringup.bag_io import reading
 
 # Per-process infrastructure: republishing them would mix another graph's logs and parameter events into this
 # one; /clock is generated from the log times instead.
 NOT_REPLAYED = ('/clock', '/rosout', '/parameter_events')
 CLOCK = '/clock'
+# Speed factors beside 0 (as fast as possible): a slower one would stretch a minute of bag beyond 16 hours (a far
+# slower one overflows time.sleep), a faster one is as fast as possible anyway.
+MIN_RATE, MAX_RATE = 1e-3, 1e3
 _NAMESPACE = re.compile(r'/?([A-Za-z][A-Za-z0-9_]*(/[A-Za-z][A-Za-z0-9_]*)*)?')
 
 
@@ -35,6 +39,13 @@ class Event:
     data: bytes | None = None
 
 
+def check_rate(rate):
+    """Return ``rate`` when it is 0 or in [MIN_RATE, MAX_RATE]; ReplayError naming --rate otherwise."""
+    if not (rate == 0 or MIN_RATE <= rate <= MAX_RATE):
+        raise ReplayError(f'--rate must be 0 (as fast as possible) or in [{MIN_RATE:g}, {MAX_RATE:g}], got {rate}')
+    return rate
+
+
 def bag_namespace(topics):
     """The namespace shared by the bag's own topics (all but NOT_REPLAYED), e.g. ``/tactex``; ``/`` if none."""
     spaces = [topic.split('/')[1:-1] for topic in topics if topic not in NOT_REPLAYED]
@@ -47,9 +58,9 @@ def topic_map(topics, selected=None, namespace=None):
     """``{bag topic: topic to publish on}`` of the replayed topics.
 
     ``selected`` names topics absolutely (``/tactex/contacts``) or relative to the bag's namespace
-    (``contacts``); None replays every topic but NOT_REPLAYED. ``namespace`` moves the bag's namespace to
-    another one (``/tactex/contacts`` -> ``/replay/contacts``); topics outside it keep their names.
-    Raises ReplayError naming a selected topic the bag does not have.
+    (``contacts``); None replays every topic but NOT_REPLAYED. ``namespace`` moves the bag's namespace, which
+    holds every replayed topic, to another one (``/tactex/contacts`` -> ``/replay/contacts``).
+    Raises ReplayError naming a selected topic that is in NOT_REPLAYED or not in the bag.
     """
     if namespace is not None and not _NAMESPACE.fullmatch(namespace):
         raise ReplayError(f'--namespace {namespace!r} is not a ROS namespace (e.g. /replay)')
@@ -60,14 +71,16 @@ def topic_map(topics, selected=None, namespace=None):
         chosen = []
         for name in selected:
             topic = name if name.startswith('/') else f'{source}/{name}'
+            if topic in NOT_REPLAYED:
+                raise ReplayError(f'topic {topic} is never replayed ({", ".join(NOT_REPLAYED)} are not; the '
+                                  '/clock published is made from the log times)')
             if topic not in topics:
                 raise ReplayError(f'topic {name} is not in the bag (it has {", ".join(sorted(topics))})')
             chosen.append(topic)
     if namespace is None:
         return {topic: topic for topic in chosen}
     target = '/' + namespace.strip('/') if namespace.strip('/') else ''
-    return {topic: (target + topic[len(source):] if topic.startswith(source + '/') else topic)
-            for topic in chosen}
+    return {topic: target + topic[len(source):] for topic in chosen}
 
 
 def plan(messages, topics, rate):
@@ -77,8 +90,7 @@ def plan(messages, topics, rate):
     message of every new log time, so a subscriber's sim time has reached a message's time when it
     arrives. ``due`` is the log time since the first message divided by ``rate``; rate 0 means all at 0.
     """
-    if rate < 0:
-        raise ReplayError(f'--rate must be >= 0, got {rate}')
+    check_rate(rate)
     first = last = None
     for topic, log_time, data in messages:
         if topic not in topics:
@@ -109,28 +121,30 @@ def run_paced(events, publish, now=time.monotonic, sleep=time.sleep):
 
 
 def read_bag(path):
-    """``({topic: msgtype}, messages())`` of a closed bag, where messages() yields ``(topic, log_time, cdr)``.
+    """``({topic: msgtype}, {topic: message count}, messages)`` of a closed bag, where ``messages(topics)`` yields
+    ``(topic, log_time, cdr)`` of those topics alone, in log order.
 
-    Raises ReplayError naming the path when it is not a readable bag (a damaged one needs ``tactex bag repair``).
+    Raises ReplayError naming the path when it is no rosbag2 bag (a damaged one needs ``tactex bag repair``) and
+    BagError naming it when its metadata or messages cannot be read.
     """
     path = Path(path)
     if not (path / 'metadata.yaml').is_file():
         hint = ' (a damaged bag: run `tactex bag repair` first)' if any(path.glob('*.mcap')) else ''
         raise ReplayError(f'{path}: no metadata.yaml, not a rosbag2 bag{hint}')
-    try:
-        with Reader(path) as reader:
-            types = {c.topic: c.msgtype for c in reader.connections}
-    except ReaderError as error:
-        raise ReplayError(f'{path}: {error}') from None
+    with reading(path), Reader(path) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        counts = dict.fromkeys(types, 0)
+        for connection in reader.connections:
+            counts[connection.topic] += connection.msgcount
 
-    def messages():
-        try:
-            with Reader(path) as reader:
-                for connection, log_time, data in reader.messages():
-                    yield connection.topic, log_time, bytes(data)
-        except Exception as error:  # rosbags raises many kinds for damaged chunks  # noqa: BLE001
-            raise ReplayError(f'{path}: cannot read its messages ({error})') from None
-    return types, messages
+    def messages(topics):
+        with reading(path), Reader(path) as reader:
+            connections = [c for c in reader.connections if c.topic in topics]
+            if not connections:
+                return  # rosbags reads every topic when given no connections
+            for connection, log_time, data in reader.messages(connections=connections):
+                yield connection.topic, log_time, bytes(data)
+    return types, counts, messages
 
 
 def message_class(msgtype):
@@ -152,8 +166,11 @@ def replay_bag(path, rate=1.0, namespace=None, topics=None, loop=False, log=prin
     reliable subscribers to acknowledge, so the last messages are not lost. Returns the number of messages
     published (without /clock ticks).
     """
-    types, messages = read_bag(path)
+    check_rate(rate)
+    types, counts, messages = read_bag(path)
     mapping = topic_map(types, topics, namespace)
+    if not sum(counts[topic] for topic in mapping):
+        raise ReplayError(f'{path}: no message on {", ".join(mapping) or "any topic to replay"}; nothing to replay')
     classes = {topic: message_class(types[topic]) for topic in mapping}
     import rclpy
     from rclpy.duration import Duration
@@ -188,8 +205,8 @@ def replay_bag(path, rate=1.0, namespace=None, topics=None, loop=False, log=prin
         log(f'replaying {len(mapping)} topics of {path} at rate {rate or "max"}'
             + (f' into {namespace}' if namespace else ''))
         while True:
-            run_paced(plan(messages(), mapping, rate), publish)
-            if not loop:
+            sent = run_paced(plan(messages(mapping), mapping, rate), publish)
+            if not (loop and sent):  # a pass that sent nothing (metadata.yaml counts what the file lacks) would spin
                 break
         for publisher in (clock, *publishers.values()):
             publisher.wait_for_all_acked(Duration(seconds=ack_timeout))

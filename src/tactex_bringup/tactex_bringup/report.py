@@ -27,8 +27,20 @@ def _last_messages(bag):
     return cloud, joints, exploration_start(bag)
 
 
-def render_scene(summary, joints, width=640, height=480):
-    """RGB image of the hand in its final configuration on the object (PyBullet's software renderer)."""
+def report_summary(bag):
+    """(summary, SceneObject) of an explored bag: its summary.json with REPORT_KEYS, a scene that loads and a
+    positive sim_time_s; ValueError naming the file and the key otherwise."""
+    path = Path(bag) / 'summary.json'
+    summary = read_summary(bag, REPORT_KEYS)
+    scene = evaluation.scene_from_summary(summary, path)
+    sim_time = summary['sim_time_s']
+    if not (evaluation.is_number(sim_time) and sim_time > 0):
+        raise ValueError(f'{path}: sim_time_s must be a positive number of seconds, got {sim_time!r}')
+    return summary, scene
+
+
+def render_scene(scene, joints, width=640, height=480):
+    """RGB image of the hand in its final configuration on the SceneObject (PyBullet's software renderer)."""
     with quiet_c_output():   # and its connection banner
         client = BulletClient(connection_mode=pybullet.DIRECT)
     try:
@@ -37,12 +49,11 @@ def render_scene(summary, joints, width=640, height=480):
         for name, position in zip(joints.name, joints.position):
             if name in names:
                 client.resetJointState(hand, names[name], position)
-        pose = summary['object_pose']
-        visual = client.createVisualShape(pybullet.GEOM_MESH, fileName=summary['object_mesh'],
-                                          meshScale=[summary['object_scale']] * 3, rgbaColor=[0.85, 0.75, 0.55, 1])
-        client.createMultiBody(baseMass=0, baseVisualShapeIndex=visual, basePosition=pose['position'],
-                               baseOrientation=pose['orientation_xyzw'])
-        target = np.array(pose['position'])
+        visual = client.createVisualShape(pybullet.GEOM_MESH, fileName=scene.mesh_path, meshScale=[scene.scale] * 3,
+                                          rgbaColor=[0.85, 0.75, 0.55, 1])
+        client.createMultiBody(baseMass=0, baseVisualShapeIndex=visual, basePosition=scene.position,
+                               baseOrientation=scene.orientation)
+        target = np.array(scene.position)
         view = client.computeViewMatrix(cameraEyePosition=(target + [0.22, -0.3, 0.2]).tolist(),
                                         cameraTargetPosition=target.tolist(), cameraUpVector=[0, 0, 1])
         projection = client.computeProjectionMatrixFOV(fov=45, aspect=width / height, nearVal=0.01, farVal=3.0)
@@ -59,13 +70,13 @@ def exploration_report(bag, out_dir, normal_length=0.006):
     import matplotlib.pyplot as plt
 
     bag, out_dir = Path(bag), Path(out_dir)
-    summary = read_summary(bag, REPORT_KEYS)
+    summary, scene_object = report_summary(bag)
     cloud, joints, start = _last_messages(bag)
     points, normals, stamps, _ = cloud_from_msg(cloud)
     stamps = stamps - start
     figure = plt.figure(figsize=(15, 5))
     scene = figure.add_subplot(1, 3, 1)
-    scene.imshow(render_scene(summary, joints))
+    scene.imshow(render_scene(scene_object, joints))
     scene.set_axis_off()
     scene.set_title(f"{summary['object']}: final hand configuration")
     cloud_axes = figure.add_subplot(1, 3, 2, projection='3d')
@@ -78,7 +89,7 @@ def exploration_report(bag, out_dir, normal_length=0.006):
     cloud_axes.set(xlim=(centre[0] - span, centre[0] + span), ylim=(centre[1] - span, centre[1] + span),
                    zlim=(centre[2] - span, centre[2] + span), title=f'{len(points)} oriented contacts')
     curve_axes = figure.add_subplot(1, 3, 3)
-    samples = evaluation.surface_samples(evaluation.scene_from_summary(summary).world_mesh())
+    samples = evaluation.surface_samples(scene_object.world_mesh())
     times = np.linspace(0.0, summary['sim_time_s'], 61)
     for radius in (0.005, 0.010):
         curve_axes.plot(times, evaluation.coverage_curve(points, stamps, samples, radius, times),

@@ -9,8 +9,8 @@ from mcap.reader import make_reader
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Header
 
-from tactex_bringup.bag_io import (BagWriter, build_typestore, final_cloud, read_messages_mcap, read_messages_rosbags,
-                                   topic_counts, topic_selected)
+from tactex_bringup.bag_io import (BagError, BagWriter, build_typestore, final_cloud, last_message, one_line,
+                                   read_messages_mcap, read_messages_rosbags, topic_counts, topic_selected)
 from tactex_common.conversions import cloud_to_msg
 
 STRING = 'std_msgs/msg/String'
@@ -60,19 +60,56 @@ def test_both_readers_read_everything_back(bag, typestore):
         assert last.header.stamp.nanosec == (N - 1) * 1_000_000
 
 
-def test_the_final_cloud_is_the_last_contact_cloud_and_none_without_one(bag, tmp_path, typestore):
-    assert final_cloud(bag) is None
-    path = tmp_path / 'clouds'
+def write_clouds(path, typestore, counts=(1, 3)):
+    """A bag of contact_cloud messages of ``counts`` points each (points 0, 1, 2, ... in order, normals +z)."""
     with BagWriter(path, typestore) as writer:
         assert writer.add_topic('/t/contact_cloud', 'sensor_msgs/msg/PointCloud2')
-        for count in (1, 3):
+        for count in counts:
             points = np.arange(3 * count, dtype=float).reshape(count, 3)
             msg = cloud_to_msg(points, np.tile([0.0, 0.0, 1.0], (count, 1)), np.full(count, 0.5), np.arange(count),
                                Header(frame_id='world'))
             writer.write('/t/contact_cloud', count, serialize_message(msg))
+    return path
+
+
+def test_the_final_cloud_is_the_last_contact_cloud_and_none_without_one(bag, tmp_path, typestore):
+    assert final_cloud(bag) is None
+    path = write_clouds(tmp_path / 'clouds', typestore)
     points, normals, stamps, sensor_ids = final_cloud(path)
     np.testing.assert_array_equal(points, np.arange(9.0).reshape(3, 3))
     assert normals[:, 2].tolist() == [1.0] * 3 and stamps.tolist() == [0.5] * 3 and sensor_ids.tolist() == [0, 1, 2]
+
+
+def overwrite(bag, start=0.1, stop=0.5):
+    """Overwrite the fraction [start, stop) of the bag's .mcap file, as a failing disk might."""
+    mcap = next(bag.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    data[int(len(data) * start):int(len(data) * stop)] = b'\x8a' * (int(len(data) * stop) - int(len(data) * start))
+    mcap.write_bytes(bytes(data))
+
+
+def test_a_bag_with_damaged_chunks_is_one_bag_error_naming_it(bag, tmp_path, typestore):
+    clouds = write_clouds(tmp_path / 'clouds', typestore, counts=range(1, 200))  # a few chunks
+    for damaged in (bag, clouds):
+        overwrite(damaged)
+    for path, read in ((clouds, final_cloud), (bag, lambda path: last_message(path, 'chat', typestore)),
+                       (bag, lambda path: list(read_messages_rosbags(path, typestore)))):
+        with pytest.raises(BagError, match=f'bag {path} is not readable: .*Zstandard') as error:
+            read(path)
+        assert '\n' not in str(error.value)
+
+
+def test_a_bag_with_a_broken_metadata_yaml_is_one_bag_error_naming_it(bag):
+    (bag / 'metadata.yaml').write_text('rosbag2_bagfile_information:\n  version: [9\n  foo: : bar\n')
+    with pytest.raises(BagError, match=f'bag {bag} is not readable: Could not load YAML') as error:
+        final_cloud(bag)
+    assert str(error.value).endswith("expected ',' or ']', but got ':' (line 3, column 6)")
+
+
+def test_one_line_keeps_the_message_lines_and_the_last_position():
+    assert one_line(ValueError('first\n  in "x", line 2, column 1:\n    text\n    ^\nthen\n  in "x", line 4, column 7:'
+                               )) == 'first; then (line 4, column 7)'
+    assert one_line(MemoryError()) == 'MemoryError'
 
 
 def test_mcap_holds_full_custom_definitions_and_zstd_chunks(bag):

@@ -143,6 +143,89 @@ def test_not_a_bag_is_an_error_naming_it(tmp_path):
         repair_bag(tmp_path)
 
 
+def bag_copy(bag, tmp_path):
+    target = tmp_path / 'copy'
+    shutil.copytree(bag, target)
+    return target, next(target.glob('*.mcap'))
+
+
+def test_a_garbage_metadata_yaml_is_damage_and_the_bag_is_rewritten_whole(intact_bag, tmp_path):
+    for garbage in ('rosbag2_bagfile_information: [', 'hello', ''):
+        bag, mcap = bag_copy(intact_bag, tmp_path)
+        (bag / 'metadata.yaml').write_text(garbage)
+        result = repair_bag(bag, TYPESTORE)
+        assert result['repaired'] and result['damage'].startswith('metadata.yaml: '), garbage
+        assert result['reason'] is None and log_times(bag) == list(range(1200))
+        shutil.rmtree(bag)
+
+
+def test_a_metadata_yaml_counting_other_messages_is_damage(intact_bag, tmp_path):
+    bag, _ = bag_copy(intact_bag, tmp_path)
+    metadata = bag / 'metadata.yaml'
+    metadata.write_text(metadata.read_text().replace('message_count: 1080', 'message_count: 1081', 1))
+    result = repair_bag(bag, TYPESTORE)
+    assert result['repaired'] and result['damage'] == 'metadata.yaml counts 1201 messages, bag.mcap holds 1200'
+    assert topic_counts(bag) == {'/t/chat': 1080, '/t/contacts': 120}
+
+
+def test_a_chunk_that_does_not_decode_is_damage_and_repair_says_where_it_stopped(intact_bag, tmp_path):
+    bag, mcap = bag_copy(intact_bag, tmp_path)
+    ends = chunk_ends(intact_bag)
+    with open(mcap, 'r+b') as stream:  # the third chunk's compressed data, its framing intact
+        stream.seek(ends[2][0] - 200)
+        stream.write(b'\x8a' * 100)
+    result = repair_bag(bag, TYPESTORE)
+    assert result['repaired'] and result['damage'].startswith('bag.mcap: a chunk does not decode')
+    assert result['reason'].startswith(f'record (opcode 0x06) at byte {result["valid_bytes"]} does not parse')
+    assert log_times(bag) == list(range(ends[1][1] + 1))
+
+
+@pytest.mark.parametrize('content', [b'', b'\x00' * 100, bytes(range(256)) * 40], ids=['empty', 'zeros', 'noise'])
+def test_a_file_without_the_mcap_magic_is_refused_naming_it(intact_bag, tmp_path, content):
+    bag, mcap = bag_copy(intact_bag, tmp_path)
+    mcap.write_bytes(content)
+    metadata = (bag / 'metadata.yaml').read_bytes()
+    with pytest.raises(BagRepairError, match=f'^{mcap}: not an MCAP file'):
+        repair_bag(bag, TYPESTORE)
+    assert mcap.read_bytes() == content and (bag / 'metadata.yaml').read_bytes() == metadata
+    assert sorted(path.name for path in bag.iterdir()) == ['bag.mcap', 'metadata.yaml']  # no staging left
+
+
+def _repair_command(directory):
+    """(exit code, console text, stderr) of ``tactex bag repair DIR`` through its handler."""
+    import argparse
+    import contextlib
+    import io
+
+    from rich.console import Console
+
+    from tactex_bringup.cli_tools import register
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers(dest='command', required=True))
+    args = parser.parse_args(['bag', 'repair', str(directory)])
+    console, errors = Console(record=True, width=100), io.StringIO()
+    with contextlib.redirect_stderr(errors):
+        code = args.handler(args, console)
+    return code, console.export_text(), errors.getvalue()
+
+
+def test_the_repair_command_says_why_and_where_reading_stopped_or_refuses_in_one_line(intact_bag, tmp_path):
+    bag, mcap = bag_copy(intact_bag, tmp_path)
+    (bag / 'metadata.yaml').write_text('hello')
+    with open(mcap, 'r+b') as stream:  # garbage after the second chunk
+        stream.seek(chunk_ends(intact_bag)[1][0])
+        stream.write(b'\x06' + (50).to_bytes(8, 'little') + b'\xff' * 50)
+    code, text, _ = _repair_command(bag)
+    assert code == 0
+    assert f'{bag}: damaged: metadata.yaml: ' in text
+    assert f'from the first {chunk_ends(intact_bag)[1][0]} bytes (record (opcode 0x06) at byte' in text
+    mcap.with_name('bag.mcap.damaged').unlink()
+    mcap.write_bytes(b'not mcap')
+    code, text, errors = _repair_command(bag)
+    assert code == 2 and not text and errors == f'tactex: error: {mcap}: not an MCAP file (no MCAP magic at its ' \
+        'start); nothing to recover\n'
+
+
 # ---- a real recorder process, SIGKILLed while it records ------------------------------------------------------
 
 

@@ -1,8 +1,11 @@
 """The grasp sub-commands: argument wiring, input errors and the trial perturbations."""
 
 import argparse
+import json
 import math
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 from rich.console import Console
 
@@ -59,10 +62,55 @@ def test_perturbations_start_at_the_explored_pose_and_stay_small():
 
 
 def test_grasp_test_names_a_bag_whose_point_set_is_too_small(tmp_path, capsys, monkeypatch):
-    import numpy as np
     from tactex_bringup import bag_io
     monkeypatch.setattr(bag_io, 'read_summary', lambda bag, keys: {})
     monkeypatch.setattr(cli_grasp, 'final_point_set', lambda bag: (np.zeros((0, 3)), np.zeros((0, 3))))
     assert cli_grasp.grasp_test_command(_parse(['grasp-test', str(tmp_path)]), Console(file=None, width=200)) == 2
     error = capsys.readouterr().err
     assert str(tmp_path) in error and 'holds 0 points; at least 10 are needed' in error
+
+
+def test_top_is_refused_beyond_the_int32_of_the_request(capsys):
+    assert _parse(['grasps', 'some/bag', '--top', str(2**31 - 1)]).top == 2**31 - 1
+    for bad in (str(2**31), '3000000000', '0'):
+        with pytest.raises(SystemExit) as exit_info:
+            _parse(['grasps', 'some/bag', '--top', bad])
+        assert exit_info.value.code == 2 and '--top' in capsys.readouterr().err
+
+
+def test_output_paths_are_checked_before_the_bag_is_read(tmp_path, capsys):
+    (tmp_path / 'file').write_text('')
+    missing = str(tmp_path / 'missing-bag')  # read first, it would be the error named
+    console = Console(file=None, width=200)
+    for argv, option in ((['grasps', missing, '--json', str(tmp_path / 'file' / 'g.json')], '--json'),
+                         (['grasps', missing, '--report', str(tmp_path / 'file')], '--report'),
+                         (['grasp-test', missing, '--json', str(tmp_path)], '--json')):
+        args = _parse(argv)
+        assert args.handler(args, console) == 2
+        assert capsys.readouterr().err.split(': ')[1].startswith(option), argv
+
+
+def test_grasps_makes_the_missing_directories_of_its_json(tmp_path, monkeypatch):
+    monkeypatch.setattr(cli_grasp, 'final_point_set', lambda bag: (np.zeros((20, 3)), np.zeros((20, 3))))
+    monkeypatch.setattr(cli_grasp, 'request_affordances',
+                        lambda *args: SimpleNamespace(success=True, message='none found', affordances=[]))
+    target = tmp_path / 'new' / 'deeper' / 'g.json'
+    args = _parse(['grasps', str(tmp_path), '--json', str(target)])
+    assert cli_grasp.grasps_command(args, Console(file=None, width=200)) == 0
+    assert json.loads(target.read_text()) == []
+
+
+@pytest.mark.parametrize('pose, named', [
+    ({'position': [0.0, 0.0, 0.25]}, 'object_pose lacks orientation_xyzw'),
+    ({'position': [0.0, 0.0], 'orientation_xyzw': [0, 0, 0, 1]}, 'object_pose.position must be 3 finite numbers'),
+    ('upright', 'object_pose must be an object'),
+])
+def test_grasp_test_names_a_malformed_scene_in_the_summary(tmp_path, capsys, monkeypatch, pose, named):
+    sphere = np.random.default_rng(0).normal(size=(200, 3))
+    sphere /= np.linalg.norm(sphere, axis=1, keepdims=True)
+    monkeypatch.setattr(cli_grasp, 'final_point_set', lambda bag: (0.04 * sphere, sphere))
+    (tmp_path / 'summary.json').write_text(json.dumps({'object': 'sphere', 'object_mesh': 'sphere.obj',
+                                                       'object_scale': 1.0, 'object_pose': pose}))
+    assert cli_grasp.grasp_test_command(_parse(['grasp-test', str(tmp_path)]), Console(file=None, width=200)) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and f'{tmp_path / "summary.json"}: {named}' in lines[0]

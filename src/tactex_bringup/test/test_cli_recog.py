@@ -4,6 +4,7 @@ import argparse
 import contextlib
 import io
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -101,3 +102,71 @@ def test_input_errors_name_the_input_and_exit_2(bags, tmp_path):
     assert code == 2 and 'missing-bag' in text
     code, _, text = _run(['analyze', str(tmp_path / 'missing-bag'), '--report', str(tmp_path / 'r')])
     assert code == 2 and 'missing-bag' in text
+
+
+@pytest.fixture(scope='module')
+def database(bags, tmp_path_factory):
+    db = tmp_path_factory.mktemp('db') / 'db.json'
+    code, text, _ = _run(['recog', 'learn', str(bags[('sphere', 1)]), str(bags[('cylinder', 1)]), '--db', str(db)])
+    assert code == 0, text
+    return db
+
+
+def _damaged_copy(bag, tmp_path):
+    """The bag with 10-50 % of its .mcap file overwritten: the chunk of its contact_cloud no longer decodes."""
+    copy = tmp_path / 'damaged'
+    shutil.copytree(bag, copy)
+    mcap = next(copy.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 10:len(data) // 2] = b'\x8a' * (len(data) // 2 - len(data) // 10)
+    mcap.write_bytes(bytes(data))
+    return copy
+
+
+def test_a_damaged_bag_is_one_line_and_exit_2_in_every_command(bags, database, tmp_path):
+    damaged = _damaged_copy(bags[('sphere', 2)], tmp_path)
+    broken = tmp_path / 'broken'  # a metadata.yaml that is not YAML: rosbags' error spans several lines
+    shutil.copytree(bags[('sphere', 2)], broken)
+    (broken / 'metadata.yaml').write_text('rosbag2_bagfile_information:\n  version: [9\n  foo: : bar\n')
+    for bag in (damaged, broken):
+        for argv in (['recognize', str(bag), '--db', str(database)],
+                     ['recog', 'learn', str(bag), '--db', str(tmp_path / 'new.json')],
+                     ['analyze', str(bag), '--report', str(tmp_path / 'report')]):
+            code, _, errors = _run(argv)
+            lines = errors.strip().splitlines()
+            assert code == 2 and len(lines) == 1 and f'bag {bag} is not readable' in lines[0], (argv, errors)
+
+
+def test_output_paths_are_checked_before_any_bag_is_read(bags, database, tmp_path):
+    (tmp_path / 'file').write_text('')
+    missing = str(tmp_path / 'missing-bag')  # read first, it would be the error named
+    for argv, option in ((['recog', 'learn', missing, '--db', str(tmp_path / 'file' / 'db.json')], '--db'),
+                         (['recognize', missing, '--db', str(database), '--json', str(tmp_path)], '--json'),
+                         (['analyze', missing, '--report', str(tmp_path / 'file')], '--report')):
+        code, results, errors = _run(argv)
+        assert code == 2 and errors.startswith(f'tactex: error: {option} ') and not results, (argv, errors)
+
+
+def test_missing_output_directories_are_made(bags, database, tmp_path):
+    db, answer = tmp_path / 'new' / 'db.json', tmp_path / 'answers' / 'answer.json'
+    assert _run(['recog', 'learn', str(bags[('sphere', 1)]), '--db', str(db)])[0] == 0
+    assert _run(['recognize', str(bags[('sphere', 3)]), '--db', str(database), '--json', str(answer)])[0] == 0
+    assert json.loads(db.read_text())['entries'] and json.loads(answer.read_text())['label'] == 'sphere'
+
+
+@pytest.mark.parametrize('change, named', [
+    ({'object_pose': {'position': [0.0, 0.0, 0.25]}}, 'object_pose lacks orientation_xyzw'),
+    ({'sim_time_s': 'long'}, "sim_time_s must be a positive number of seconds, got 'long'"),
+])
+def test_analyze_names_a_malformed_summary_and_leaves_the_scene_out(bags, tmp_path, change, named):
+    bag = tmp_path / 'bag'
+    shutil.copytree(bags[('sphere', 1)], bag)
+    mesh = tmp_path / 'sphere.obj'
+    SHAPES['sphere']().export(mesh)
+    summary = {'object': 'sphere', 'object_mesh': str(mesh), 'object_scale': 1.0, 'sim_time_s': 60.0,
+               'strategy': 'dpf', 'object_pose': {'position': [0.0, 0.0, 0.25], 'orientation_xyzw': [0, 0, 0, 1]}}
+    (bag / 'summary.json').write_text(json.dumps({**summary, **change}))
+    code, text, errors = _run(['analyze', str(bag), '--report', str(tmp_path / 'report')])
+    assert code == 0, errors
+    assert f'no scene and coverage curve: {bag / "summary.json"}: {named}' in text
+    assert (tmp_path / 'report' / 'analysis.png').is_file() and not (tmp_path / 'report' / 'exploration.png').exists()

@@ -9,6 +9,7 @@ from tactex_bringup.evaluation import (
     coverage,
     coverage_curve,
     mean_distance_to_surface,
+    scene_from_summary,
     summarize_metrics,
     surface_samples,
 )
@@ -121,3 +122,40 @@ def test_summary_of_a_scene_object(tmp_path):
     empty = summarize_metrics(np.zeros((0, 3)), box)
     assert empty['coverage_5mm'] == 0.0 and empty['coverage_10mm'] == 0.0
     assert math.isnan(empty['chamfer_contacts_to_surface_mm'])
+
+
+def _box_summary(tmp_path):
+    box = resolve_object('box', center=(0.0, 0.0, 0.25), cache_dir=str(tmp_path))
+    return box, {'object': 'box', 'object_mesh': str(box.mesh_path), 'object_scale': 1.0,
+                 'object_pose': {'position': list(box.position), 'orientation_xyzw': list(box.orientation)}}
+
+
+def test_the_scene_of_a_summary_is_the_explored_object(tmp_path):
+    box, summary = _box_summary(tmp_path)
+    scene = scene_from_summary(summary)
+    assert (scene.mesh_path, scene.position, scene.orientation) == (box.mesh_path, box.position, box.orientation)
+    np.testing.assert_allclose(scene.extents, box.extents)
+
+
+@pytest.mark.parametrize('change, named', [
+    ({'object_pose': {'position': [0, 0, 0.25]}}, 'object_pose lacks orientation_xyzw'),
+    ({'object_pose': {'orientation_xyzw': [0, 0, 0, 1]}}, 'object_pose lacks position'),
+    ({'object_pose': {'position': [0, 0], 'orientation_xyzw': [0, 0, 0, 1]}}, 'object_pose.position must be 3'),
+    ({'object_pose': {'position': [0, 0, 'x'], 'orientation_xyzw': [0, 0, 0, 1]}},
+     'object_pose.position must be 3'),
+    ({'object_pose': {'position': [0, 0, 0], 'orientation_xyzw': [0, 0, 0, True]}},
+     'object_pose.orientation_xyzw must be 4'),
+    ({'object_pose': {'position': [0, 0, 0], 'orientation_xyzw': [0, 0, 0, 0]}},
+     'object_pose.orientation_xyzw must be a rotation quaternion'),
+    ({'object_pose': [0, 0, 0.25]}, 'object_pose must be an object'),
+    ({'object_scale': '1'}, 'object_scale must be a positive number'),
+    ({'object_scale': -1.0}, 'object_scale must be a positive number'),
+    ({'object_mesh': 3}, 'object_mesh must be the path of a mesh file'),
+    ({'object_mesh': None}, 'object_mesh must be the path of a mesh file'),
+])
+def test_a_malformed_scene_in_a_summary_is_named_by_its_key(tmp_path, change, named):
+    _, summary = _box_summary(tmp_path)
+    with pytest.raises(ValueError, match=f'^bag/summary.json: {named}'):
+        scene_from_summary({**summary, **change}, 'bag/summary.json')
+    with pytest.raises(ValueError, match='^run summary lacks object_pose$'):
+        scene_from_summary({key: value for key, value in summary.items() if key != 'object_pose'})

@@ -16,9 +16,10 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from tactex_bringup.bag_io import BagWriter, build_typestore
+from tactex_bringup.bag_io import BagError, BagWriter, build_typestore
 from tactex_bringup.cli_tools import register
-from tactex_bringup.replay import CLOCK, Event, ReplayError, bag_namespace, plan, run_paced, topic_map
+from tactex_bringup.replay import (CLOCK, MAX_RATE, MIN_RATE, NOT_REPLAYED, Event, ReplayError, bag_namespace,
+                                   check_rate, plan, read_bag, replay_bag, run_paced, topic_map)
 from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import TactileContactArray
@@ -41,8 +42,8 @@ def test_topic_map_selects_and_renames():
     graph = ['/clock', '/rosout', '/tactex/contacts', '/tactex/joint_states']
     assert topic_map(graph) == {'/tactex/contacts': '/tactex/contacts', '/tactex/joint_states': '/tactex/joint_states'}
     assert topic_map(graph, ['contacts'], '/replay') == {'/tactex/contacts': '/replay/contacts'}
-    assert topic_map(graph, ['/tactex/joint_states', '/rosout'], '/r/x') == \
-        {'/tactex/joint_states': '/r/x/joint_states', '/rosout': '/rosout'}  # outside the namespace: kept
+    assert topic_map(graph, ['/tactex/joint_states', 'contacts'], '/r/x') == \
+        {'/tactex/joint_states': '/r/x/joint_states', '/tactex/contacts': '/r/x/contacts'}
     assert topic_map(['/clock', '/a'], None, '/ns') == {'/a': '/ns/a'}  # a bag at the root moves whole
     with pytest.raises(ReplayError, match='nope'):
         topic_map(graph, ['nope'])
@@ -63,6 +64,28 @@ def test_plan_ticks_the_clock_before_each_new_log_time_and_paces_by_rate():
     assert {e.due for e in plan(MESSAGES, {'/tactex/a': '/tactex/a'}, rate=0)} == {0.0}
     with pytest.raises(ReplayError, match='rate'):
         list(plan(MESSAGES, {}, rate=-1))
+
+
+def test_the_never_replayed_topics_are_refused_when_selected():
+    graph = ['/clock', '/rosout', '/parameter_events', '/tactex/contacts']
+    for name in NOT_REPLAYED:
+        with pytest.raises(ReplayError, match=f'topic {name} is never replayed'):
+            topic_map(graph, ['contacts', name])
+    with pytest.raises(ReplayError, match='topic /clock is never replayed'):
+        topic_map(['/clock', '/x'], ['clock'])  # relative to a bag at the root: the same topic
+
+
+def test_a_rate_is_zero_or_a_sane_speed_factor(capsys):
+    assert [check_rate(rate) for rate in (0, MIN_RATE, 1.0, MAX_RATE)] == [0, MIN_RATE, 1.0, MAX_RATE]
+    for rate in (1e-300, MIN_RATE / 2, MAX_RATE * 2, float('nan'), float('inf'), -1.0):
+        with pytest.raises(ReplayError, match='--rate'):
+            check_rate(rate)
+    with pytest.raises(ReplayError, match='--rate'):
+        list(plan(MESSAGES, {'/tactex/a': '/tactex/a'}, rate=1e-300))  # its dues would overflow the sleep
+    for text in ('1e-300', 'x', '-1'):
+        with pytest.raises(SystemExit) as exit_info:
+            _handler_main(['replay', 'some/bag', '--rate', text])
+        assert exit_info.value.code == 2 and 'argument --rate' in capsys.readouterr().err
 
 
 def test_run_paced_waits_until_each_event_is_due():
@@ -191,3 +214,46 @@ def test_bag_repair_command_reports_intact_and_errors(short_bag, tmp_path):
     result = run_cli('bag', 'repair', str(tmp_path / 'none'))
     assert result.returncode == 2 and str(tmp_path / 'none') in result.stderr.strip()
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+@pytest.fixture(scope='module')
+def bag_with_a_silent_topic(tmp_path_factory):
+    """Three messages on /tactex/talk, none on /tactex/silent."""
+    store = build_typestore()
+    path = tmp_path_factory.mktemp('silent') / 'bag'
+    with BagWriter(path, store) as writer:
+        writer.add_topic('/tactex/talk', 'std_msgs/msg/String')
+        writer.add_topic('/tactex/silent', 'std_msgs/msg/String')
+        for k in range(3):
+            writer.write('/tactex/talk', k, bytes(store.serialize_cdr(store.types['std_msgs/msg/String'](data=f'{k}'),
+                                                                    'std_msgs/msg/String')))
+    return path
+
+
+def test_only_the_selected_topics_are_read(bag_with_a_silent_topic):
+    types, counts, messages = read_bag(bag_with_a_silent_topic)
+    assert types == {'/tactex/talk': 'std_msgs/msg/String', '/tactex/silent': 'std_msgs/msg/String'}
+    assert counts == {'/tactex/talk': 3, '/tactex/silent': 0}
+    assert [(topic, t) for topic, t, _ in messages({'/tactex/talk'})] == [('/tactex/talk', k) for k in range(3)]
+    assert list(messages({'/tactex/silent'})) == []
+    assert list(messages(set())) == []  # not every topic, as rosbags reads when given no connections
+
+
+def test_a_selection_without_messages_is_refused_naming_its_topics(bag_with_a_silent_topic, capsys):
+    with pytest.raises(ReplayError, match='no message on /tactex/silent'):
+        replay_bag(bag_with_a_silent_topic, topics=['silent'], loop=True)  # it would spin, publishing nothing
+    assert _handler_main(['replay', str(bag_with_a_silent_topic), '--topics', 'silent', '--loop']) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and '/tactex/silent' in lines[0]
+
+
+def test_a_broken_metadata_yaml_is_one_line_naming_the_bag(short_bag, tmp_path, capsys):
+    broken = tmp_path / 'broken'
+    shutil.copytree(short_bag, broken)
+    (broken / 'metadata.yaml').write_text('rosbag2_bagfile_information:\n  version: [9\n  foo: : bar\n')
+    with pytest.raises(BagError, match='line 3, column 6') as error:
+        read_bag(broken)
+    assert str(broken) in str(error.value) and '\n' not in str(error.value)
+    assert _handler_main(['replay', str(broken)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and str(broken) in lines[0] and 'metadata.yaml' in lines[0]
