@@ -14,6 +14,7 @@ import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from action_msgs.msg import GoalStatus
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
@@ -111,9 +112,9 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
                 executor.spin_once(timeout_sec=0.02)
             if not result_future.done():  # a valid goal: it waits for the (absent) sim; cancel it
                 wait(executor, handle.cancel_goal_async(), f'the cancel of {goal}')
-                deadline = time.monotonic() + 5.0
-                while not result_future.done() and time.monotonic() < deadline:
-                    executor.spin_once(timeout_sec=0.02)
+                # No step comes, yet the cancel ends the run, so the next goal is not refused as a second one.
+                ended = wait(executor, result_future, f'the canceled result of {goal}', timeout=10.0)
+                assert ended.status == GoalStatus.STATUS_CANCELED, ended
                 answered.append('valid')
                 return
             result = result_future.result().result
@@ -141,10 +142,59 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
         assert field.poll() is None, output_of(field)
-        assert 'dropping contacts' in output_of(field) and 'dropping rcp_states' in output_of(field)
+        assert 'taken as no contact' in output_of(field) and 'dropping rcp_states' in output_of(field)
         rejected = [a for a in answered if a != 'valid']
         assert len(answered) == examples and rejected
+        assert 'an exploration is already running' not in rejected
         assert any('sim_time_budget' in m for m in rejected) and len(set(rejected)) >= 3  # specific reasons
+    finally:
+        field.terminate()
+        field.wait(timeout=10)
+
+
+def test_a_malformed_contact_is_no_contact_and_the_field_still_answers_the_step(ros):
+    from tactex_interfaces.msg import RcpState, RcpStateArray, RcpTargetArray, TactileContactArray
+    node, executor = ros
+    field = start('tactex_field.field_node', namespace='/fc')
+    try:
+        client = ActionClient(node, Explore, '/fc/explore')
+        targets = []
+        node.create_subscription(RcpTargetArray, '/fc/rcp_targets', targets.append, LOCKSTEP)
+        goal = Explore.Goal(sim_time_budget=10.0, strategy='dpf')
+        goal.object_pose_estimate.position.z = 0.25
+        goal.object_pose_estimate.orientation.w = 1.0
+        goal.object_size_estimate.x = goal.object_size_estimate.y = goal.object_size_estimate.z = 0.1
+        deadline = time.monotonic() + 30
+        while not client.server_is_ready() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)
+        handle = resend_until_answered(lambda: client.send_goal_async(goal),
+                                       lambda period: executor.spin_once(timeout_sec=period), 5.0, 60.0,
+                                       'Explore goal')
+        assert handle.accepted
+        names = ['thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor', 'ring_tip_sensor',
+                 'little_tip_sensor', 'palm_sensor']
+        states = RcpStateArray(rcps=[RcpState(name=name) for name in names])
+        for index, state in enumerate(states.rcps):
+            state.position.x, state.position.z = 0.02 * index, 0.4
+        # One sensor's reading beyond 1 km and one with a NaN normal, beside a good one.
+        contacts = TactileContactArray(sensor=['thumb_tip_sensor', 'index_tip_sensor', 'palm_sensor'],
+                                       sensor_id=[0, 1, 5], in_contact=[True, True, True],
+                                       position=[2e3, 0.0, 0.3, 0.0, 0.0, 0.3, 0.1, 0.0, 0.3],
+                                       normal=[0.0, 0.0, 1.0, math.nan, 0.0, 1.0, 0.0, 0.0, 1.0],
+                                       force=[1.0, 1.0, 1.0])
+        node.create_publisher(RcpStateArray, '/fc/rcp_states', LOCKSTEP).publish(states)
+        node.create_publisher(TactileContactArray, '/fc/contacts', LOCKSTEP).publish(contacts)
+        deadline = time.monotonic() + 20.0
+        while not targets and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert targets, f'the step was not answered: {output_of(field)}'
+        assert [target.name for target in targets[0].targets] == names
+        assert '2 contacts with non-finite positions' in output_of(field)
+        # No further step comes: the cancel still ends the run.
+        wait(executor, handle.cancel_goal_async(), 'the cancel')
+        ended = wait(executor, handle.get_result_async(), 'the canceled result', timeout=10.0)
+        assert ended.status == GoalStatus.STATUS_CANCELED and ended.result.steps == 1
+        assert field.poll() is None, output_of(field)
     finally:
         field.terminate()
         field.wait(timeout=10)

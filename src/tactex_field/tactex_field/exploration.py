@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from tactex_common.bounds import MAX_COORDINATE
+from tactex_common.bounds import MAX_COORDINATE, UNIT_TOLERANCE
 from tactex_field.potential_field import DynamicPotentialField, SourceGrid, min_squared_distance, tangential
 from tactex_field.reconfiguration import LARGE, NONE, SMALL, ReconfigurationConfig, ReconfigurationObserver
 from tactex_field.refinement import (coverage_estimate, cube_corners, frontier_points, hull_triangles,
@@ -99,7 +99,7 @@ def validate_goal(budget, strategy, center, orientation, size):
     if np.any(np.abs(center) > MAX_COORDINATE):
         return (f'object_pose_estimate.position must lie within {MAX_COORDINATE:g} m of the origin, '
                 f'got {center.tolist()}')
-    if abs(np.linalg.norm(orientation) - 1.0) > 1e-3:
+    if abs(np.linalg.norm(orientation) - 1.0) > UNIT_TOLERANCE:
         return f'object_pose_estimate.orientation must be a unit quaternion, has norm {np.linalg.norm(orientation):.4f}'
     if np.any(size <= 0.0) or np.any(size > 2.0):
         return f'object_size_estimate must be in (0, 2] m on every axis, got {size.tolist()}'
@@ -178,7 +178,8 @@ class Exploration:
                 targets = [largest_face_centres(triangles, self.config.refine_faces)]
                 if self.config.frontier_sources and self.config.refine_method == 'ball_pivoting':
                     targets.append(frontier_points(triangles, self.config.frontier_step, self.config.frontier_sources,
-                                                   self.field.repulsive, self.config.refined_radius))
+                                                   self.field.repulsive,
+                                                   self.config.refined_radius or self.field.config.explored_radius))
                 self.field.add_attractive(np.vstack(targets),
                                           deletion_radius=self.config.refined_free_radius or None,
                                           explored_radius=self.config.refined_radius or None)

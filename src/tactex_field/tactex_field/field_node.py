@@ -14,6 +14,7 @@ from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from tactex_common.bounds import MAX_COORDINATE, UNIT_TOLERANCE
 from tactex_common.conversions import (ns_from_time, point, structured_cloud, tactile_contacts_from_msg, time_from_ns,
                                        vector3, xyz)
 from tactex_common.node_main import run_node
@@ -149,9 +150,13 @@ class FieldNode(Node):
                                          'sources are refused (memory and time of each step).',
                                          minimum=1, maximum=10_000_000)
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
+        cancel_poll_period = declare(self, 'cancel_poll_period', 0.2, 'Wall seconds between looks at a cancel '
+                                     'request while no step arrives (a stalled loop); else each step looks.',
+                                     minimum=0.01, maximum=10.0)
 
         self._states = {}
         self._contacts = {}
+        self._latest_stamp_ns = 0   # of the newest step whose inputs have both arrived
         self._run = None
         self._goal = None
         self._outcomes = {}    # goal id -> (terminal state method name, Explore.Result) of a finished run
@@ -165,13 +170,15 @@ class FieldNode(Node):
                                     goal_callback=lambda _: GoalResponse.ACCEPT,
                                     handle_accepted_callback=self._on_accepted,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT)
+        self.create_timer(cancel_poll_period, self._cancel_if_requested)
 
     # ---- lockstep inputs -------------------------------------------------------------------------------
     def _on_states(self, msg):
         values = np.array([(r.position.x, r.position.y, r.position.z, r.velocity.x, r.velocity.y, r.velocity.z)
                            for r in msg.rcps], dtype=float).reshape(-1, 6)
-        if not np.all(np.isfinite(values)):
-            self.get_logger().warn('dropping rcp_states with non-finite values', throttle_duration_sec=2.0)
+        if not np.all(np.isfinite(values)) or np.any(np.abs(values[:, :3]) > MAX_COORDINATE):
+            self.get_logger().warn(f'dropping rcp_states with non-finite values or positions beyond '
+                                   f'{MAX_COORDINATE:g} m', throttle_duration_sec=2.0)
             return
         self._states[ns_from_time(msg.header.stamp)] = (msg.header.stamp, [r.name for r in msg.rcps], values)
         self._advance()
@@ -182,11 +189,16 @@ class FieldNode(Node):
         except ValueError as error:
             self.get_logger().warn(f'dropping contacts: {error}', throttle_duration_sec=2.0)
             return
-        values = np.hstack([arrays['position'], arrays['normal']])[in_contact]
-        if not np.all(np.isfinite(values)) or np.any(np.abs(np.linalg.norm(values[:, 3:], axis=1) - 1.0) > 1e-3):
-            self.get_logger().warn('dropping contacts with non-finite positions or non-unit normals',
-                                   throttle_duration_sec=2.0)
-            return
+        values = np.hstack([arrays['position'], arrays['normal']])
+        # A malformed reading counts as no contact: the step is still answered with the sensors' good ones.
+        valid = np.all(np.abs(values[:, :3]) <= MAX_COORDINATE, axis=1) \
+            & (np.abs(np.linalg.norm(values[:, 3:], axis=1) - 1.0) <= UNIT_TOLERANCE)
+        if np.any(in_contact & ~valid):
+            self.get_logger().warn(f'{int(np.sum(in_contact & ~valid))} contacts with non-finite positions, '
+                                   f'positions beyond {MAX_COORDINATE:g} m or non-unit normals taken as no '
+                                   'contact', throttle_duration_sec=2.0)
+        in_contact = in_contact & valid
+        values = values[in_contact]
         # one reading per sensor: a repeated sensor's last
         touching = dict(zip([n for n, touched in zip(names, in_contact) if touched], values))
         self._contacts[ns_from_time(msg.header.stamp)] = (list(touching),
@@ -198,7 +210,7 @@ class FieldNode(Node):
         complete = sorted(set(self._states) & set(self._contacts))
         if not complete:
             return
-        stamp_ns = complete[-1]
+        stamp_ns = self._latest_stamp_ns = complete[-1]
         for stale in [s for s in self._states if s < stamp_ns]:
             del self._states[stale]
         for stale in [s for s in self._contacts if s < stamp_ns]:
@@ -248,6 +260,12 @@ class FieldNode(Node):
         return True
 
     # ---- action ------------------------------------------------------------------------------------------
+    def _cancel_if_requested(self):
+        """End a run whose goal is cancelled while no step comes (the sim gone or stalled); while steps come,
+        ``_step`` ends it at the next one."""
+        if self._run is not None and self._goal.is_cancel_requested:
+            self._finish('canceled', max(self._latest_stamp_ns, self._run.start_ns or 0))
+
     def _on_accepted(self, goal_handle):
         """Start the goal's run, or end the goal at once with the reason it cannot run."""
         goal = goal_handle.request

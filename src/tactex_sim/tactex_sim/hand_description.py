@@ -393,12 +393,6 @@ def build_urdf(dims=HandDimensions()):
     return writer.text()
 
 
-def sensor_links(urdf_text):
-    """Names of the tactile sensor links (ending in ``_sensor``) in document order, i.e. by sensor id."""
-    root = ET.fromstring(urdf_text)
-    return [link.get('name') for link in root.findall('link') if link.get('name', '').endswith('_sensor')]
-
-
 def default_urdf_path(skin=False):
     """Path of the packaged, generated hand URDF (``skin``: the variant with tactile skins)."""
     return str(pathlib.Path(__file__).resolve().parent / 'urdf' / (SKIN_URDF_FILE_NAME if skin else URDF_FILE_NAME))

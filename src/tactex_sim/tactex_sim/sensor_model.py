@@ -189,7 +189,9 @@ def read_sensors(sensors, contacts, force_threshold, position_noise, rng, normal
         else:
             normal = -rotation_z_axis(orientation)
         norm = np.linalg.norm(normal)
-        normal = normal / norm if norm > 1e-12 else -rotation_z_axis(orientation)
+        # A sensed location at a sphere's centre or on a skin's axis: the sensor's own axis, of the normalised
+        # orientation (the input check passes quaternions up to UNIT_TOLERANCE off unit length).
+        normal = normal / norm if norm > 1e-12 else -rotation_matrix(orientation)[:, 2]
         location = location + rng.normal(0.0, position_noise, 3) if position_noise > 0 else location
         readings[sensor_id] = SensorReading(sensor_id, True, location, normal, total)
     return readings

@@ -95,7 +95,7 @@ class SimNode(Node):
         self._sim = HandSimulation(urdf_path, object_mesh, object_scale, object_position, object_orientation,
                                    dict(zip(home_names, home_positions)), config)
         self._joint_index = {name: i for i, name in enumerate(self._sim.joint_names)}
-        self._control_period_ns = round(config.time_step * 1e9) * config.substeps
+        self._control_period_ns = self._sim.control_period_ns
         self._step = 0
 
         self._clock_pub = self.create_publisher(ClockMsg, '/clock', LOCKSTEP)

@@ -177,9 +177,9 @@ class HandSimulation:
         self.command(np.zeros(len(self.joint_names)))
 
     @property
-    def control_period(self):
-        """Sim time of one control step [s]."""
-        return self.config.time_step * self.config.substeps
+    def control_period_ns(self):
+        """Sim time of one control step [ns], a whole number of the physics step's nanoseconds."""
+        return round(self.config.time_step * 1e9) * self.config.substeps
 
     def command(self, velocities):
         """Set joint velocity targets (joint_names order), each motor limited to its URDF effort."""

@@ -7,7 +7,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Header
 
-from tactex_common.bounds import MAX_COORDINATE
+from tactex_common.bounds import MAX_COORDINATE, UNIT_TOLERANCE
 from tactex_common.conversions import cloud_to_msg, ns_from_time, raw_contacts_from_msg, tactile_contacts_to_msg
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
@@ -15,9 +15,6 @@ from tactex_common.qos import LOCKSTEP
 from tactex_interfaces.msg import ExplorationStatus, RawContactArray, TactileContactArray
 from tactex_sim.sensor_model import POINT_FILTERS, OrientedPointSet, read_sensors, sensors_from_urdf
 
-# A sensor orientation further than this from a unit quaternion is malformed (PyBullet's are unit to 1e-15);
-# a zero one has no rotation at all.
-QUATERNION_TOLERANCE = 1e-3
 # The raw contacts' positions: one beyond MAX_COORDINATE is no contact of the hand.
 POSITION_FIELDS = ('sensor_position', 'position_on_sensor', 'position_on_object')
 
@@ -78,7 +75,7 @@ class TactileNode(Node):
                                    throttle_duration_sec=2.0)
             sensor_ids, arrays = raw_contacts_from_msg(RawContactArray())
         valid = (np.all(np.isfinite(np.hstack(list(arrays.values()))), axis=1) & (sensor_ids < len(self._sensors))
-                 & (np.abs(np.linalg.norm(arrays['sensor_orientation'], axis=1) - 1.0) < QUATERNION_TOLERANCE)
+                 & (np.abs(np.linalg.norm(arrays['sensor_orientation'], axis=1) - 1.0) < UNIT_TOLERANCE)
                  & np.all(np.abs(np.hstack([arrays[name] for name in POSITION_FIELDS])) < MAX_COORDINATE, axis=1))
         for sensor_id in sensor_ids[~valid]:
             self.get_logger().warn(f'dropping a malformed raw contact of sensor {sensor_id}', throttle_duration_sec=2.0)

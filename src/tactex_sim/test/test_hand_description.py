@@ -63,10 +63,11 @@ def test_loads_in_pybullet_with_every_link_inertial_from_the_file(sim):
 
 
 def test_sensors_are_named_and_shaped_for_the_sensor_model():
-    sensors = hd.sensor_links(URDF_TEXT)
+    sensors = [sensor.name for sensor in sensors_from_urdf(URDF_TEXT) if not sensor.skin]
     assert len(sensors) >= 6 and len(set(sensors)) == len(sensors)
-    assert all(name.endswith('_sensor') for name in sensors)
-    assert set(hd.RCP_FRAMES) == {f'{finger}_tip_sensor' for finger in hd.FINGERS} | {'palm_sensor'}
+    # The field's and the vmc's default control points are these sensors.
+    assert set(hd.RCP_FRAMES) == {'thumb_tip_sensor', 'index_tip_sensor', 'middle_tip_sensor', 'ring_tip_sensor',
+                                  'little_tip_sensor', 'palm_sensor'}
     assert set(hd.RCP_FRAMES) <= set(sensors)
     for name in sensors:
         (geometry, origin), = _collisions(name)
@@ -80,7 +81,7 @@ def test_sensors_are_named_and_shaped_for_the_sensor_model():
 
 def test_sensor_ids_follow_the_document_and_match_pybullet_link_order(sim):
     _, _, _, links = sim
-    sensors = hd.sensor_links(URDF_TEXT)
+    sensors = [sensor.name for sensor in sensors_from_urdf(URDF_TEXT)]
     assert sensors[:3] == ['palm_sensor', 'thumb_proximal_sensor', 'thumb_tip_sensor']
     assert sensors[3:6] == ['index_proximal_sensor', 'index_middle_sensor', 'index_tip_sensor']
     assert sorted(sensors, key=links.get) == sensors
@@ -212,7 +213,8 @@ def test_the_skinned_hand_has_a_skin_on_every_phalanx_and_the_palm_after_the_sen
     phalanges = {link.get('name') for link in ET.fromstring(text).iter('link')
                  if link.find('collision/geometry/cylinder') is not None and not link.get('name').endswith('_sensor')}
     assert skins == hd.skinned_links(skinned) and set(skins) == phalanges | {'palm'} and len(sensors) == 31
-    assert [sensor.name for sensor in sensors[:len(sensors) - len(skins)]] == hd.sensor_links(URDF_TEXT)
+    assert [sensor.name for sensor in sensors[:len(sensors) - len(skins)]] == \
+        [sensor.name for sensor in sensors_from_urdf(URDF_TEXT)]
     # The skins are all that differs: the same links, joints and shapes, so the same physics.
     strip = [line for line in text.splitlines() if 'tactile_skin' not in line and 'Tactile skins' not in line]
     assert strip == URDF_TEXT.splitlines()

@@ -1,6 +1,5 @@
 import numpy as np
 import pytest
-
 from scipy.spatial.transform import Rotation
 
 from tactex_sim.sensor_model import (OrientedPointSet, SensorGeometry, read_sensors, rotation_matrix, rotation_z_axis,
@@ -56,6 +55,16 @@ def test_sphere_normal_is_estimated_from_the_contact_location_on_the_sensor():
     # the object touches the sphere at +y: its outward normal there points back to the sphere centre
     np.testing.assert_allclose(readings[0].normal, [0, -1, 0])
     np.testing.assert_allclose(readings[0].position, [0, 0.01, 0])
+
+
+def test_a_reading_at_the_sphere_centre_takes_the_sensor_axis_as_a_unit_normal():
+    sensors = sensors_from_urdf(URDF)
+    # A quaternion the tactile node accepts (within UNIT_TOLERANCE of unit) but not of unit length.
+    unit = np.array([0.3, 0.2, 0.1, 0.9]) / np.linalg.norm([0.3, 0.2, 0.1, 0.9])
+    raw = columns(contact(0, [0.0, 0.0, 0.0], 1.0, orientation=tuple(1.0009 * unit)))
+    normal = read_sensors(sensors, raw, 0.05, 0.0, np.random.default_rng(0))[0].normal
+    np.testing.assert_allclose(normal, -Rotation.from_quat(unit).as_matrix()[:, 2], atol=1e-12)
+    assert np.linalg.norm(normal) == pytest.approx(1.0, abs=1e-12)
 
 
 def test_pad_normal_is_the_pad_axis_and_true_normals_are_an_option():

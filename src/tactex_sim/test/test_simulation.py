@@ -165,13 +165,14 @@ def _free_space_tracking_error(config):
     amplitude, phase = amplitude[order], phase[order]
     commanded, realised = [], []
     try:
-        for k in range(int(2.0 / sim.control_period)):
-            velocities = amplitude * omega * np.cos(omega * k * sim.control_period + phase)
+        period = sim.control_period_ns / 1e9
+        for k in range(int(2.0 / period)):
+            velocities = amplitude * omega * np.cos(omega * k * period + phase)
             before = sim.joint_state()[0]
             sim.command(velocities)
             sim.step()
             commanded.append(velocities)
-            realised.append((sim.joint_state()[0] - before) / sim.control_period)
+            realised.append((sim.joint_state()[0] - before) / period)
     finally:
         sim.close()
     return np.linalg.norm(np.subtract(realised, commanded)) / np.linalg.norm(commanded)

@@ -31,7 +31,6 @@ class HandKinematics:
         self.lower = np.array(self.model.lowerPositionLimit)
         self.upper = np.array(self.model.upperPositionLimit)
         self.velocity_limit = np.array(self.model.velocityLimit)
-        self.effort_limit = np.array(self.model.effortLimit)
         self.frame_names = list(frame_names)
         unknown = [name for name in self.frame_names if not self.model.existFrame(name)]
         if unknown:
@@ -73,10 +72,6 @@ class HandKinematics:
         """World positions (n_frames, 3) of the frames at ``q``."""
         pin.framesForwardKinematics(self.model, self._data, self._checked(q))
         return np.array([self._data.oMf[frame_id].translation for frame_id in self._frame_ids]).reshape(-1, 3)
-
-    def jacobians(self, q):
-        """Linear world-aligned Jacobians (n_frames, 3, nv) of the frames at ``q``."""
-        return self.forward(q)[1]
 
     def _checked(self, q):
         q = np.asarray(q, dtype=float)

@@ -27,10 +27,10 @@ class VmcNode(Node):
         self._config = VmcConfig(
             limit_margin=declare(self, 'limit_margin', 0.02, 'Joints this close to a limit stop moving toward it.',
                                  minimum=0.0, maximum=1.0),
-            velocity_scale=declare(self, 'velocity_scale', 1.0, 'Fraction of the URDF velocity limits used.',
-                                   minimum=0.0, maximum=1.0))
-        self._home_gain = declare(self, 'home_gain', 2.0, 'Gain of the joint-space return home [1/s].',
-                                  minimum=0.0, maximum=100.0)
+            velocity_scale=declare(self, 'velocity_scale', 1.0, 'Fraction of the URDF velocity limits used '
+                                   '(0 would hold every joint still).', minimum=0.01, maximum=1.0))
+        self._home_gain = declare(self, 'home_gain', 2.0, 'Gain of the joint-space return home [1/s] (0 would '
+                                  'never bring the hand home).', minimum=0.01, maximum=100.0)
         viewpoint_names = declare(self, 'viewpoint_joint_names', [''],
                                   'Joints the further start configurations (viewpoints) set; the others keep '
                                   'their initial value.')

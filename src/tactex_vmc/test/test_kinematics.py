@@ -41,7 +41,7 @@ def test_joint_order_and_limits_match_the_urdf(kinematics, sim):
     for index, name in enumerate(kinematics.joint_names):
         lower, upper, effort, velocity = pybullet.getJointInfo(body, joints[name], physicsClientId=client)[8:12]
         assert (kinematics.lower[index], kinematics.upper[index]) == pytest.approx((lower, upper))
-        assert kinematics.effort_limit[index] == pytest.approx(effort)
+        assert kinematics.model.effortLimit[index] == pytest.approx(effort)
         assert kinematics.velocity_limit[index] == pytest.approx(velocity)
 
 
@@ -71,7 +71,7 @@ def test_linear_jacobians_agree_with_pybullet(kinematics, sim):
         for name, value in zip(kinematics.joint_names, q):
             pybullet.resetJointState(body, joints[name], value, physicsClientId=client)
         q_pybullet = list(q[columns])
-        jacobians = kinematics.jacobians(q)
+        jacobians = kinematics.forward(q)[1]
         for frame, jacobian in zip(RCP_FRAMES, jacobians):
             # PyBullet 3.2.7 takes localPosition in the URDF link frame (despite docs saying the centre-of-mass
             # frame: passing the link origin in COM coordinates is off by the COM offset), so the origin is 0.
