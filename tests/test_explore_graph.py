@@ -81,6 +81,7 @@ def test_the_recorded_commands_replay_the_run_exactly(short_run):
     out, summary = short_run
     replay = replay_physics(out / 'bag')  # from the parameter files the bag keeps in logs/
     assert replay['steps'] == summary['steps'] and replay['max_state_error'] == 0.0
+    assert replay['compared_states'] == replay['steps']  # every replayed step met its recorded state
     assert replay['physics_ms_per_step'] > 0 and replay['real_time_factor'] > 0
 
 
@@ -96,23 +97,54 @@ def test_bad_arguments_exit_2(run_tactex):
     assert result.returncode == 2 and 'sim-time' in result.stderr
 
 
-def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path, processes_of_session):
+def _wait_until_exploring(domain_id, timeout):
+    """Whether an exploration_status of the exploring state arrives in ``domain_id`` within ``timeout`` s."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from tactex_common.qos import LOCKSTEP
+    from tactex_interfaces.msg import ExplorationStatus
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    try:
+        node = rclpy.create_node('ctrl_c_watcher', context=context)
+        states = []
+        node.create_subscription(ExplorationStatus, '/tactex/exploration_status', lambda m: states.append(m.state),
+                                 LOCKSTEP)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + timeout
+        while ExplorationStatus.EXPLORING not in states and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.2)
+        executor.shutdown()
+        node.destroy_node()
+        return ExplorationStatus.EXPLORING in states
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path, processes_of_session, monkeypatch):
+    from tactex_common.domains import DomainLease
+    lease = DomainLease()  # a free domain for the run, so this test can watch it
+    domain_id = lease.domain_id
+    lease.release()
     bag = tmp_path / 'bag'
     env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'explore', '--object', 'sphere',
-                            '--sim-time', '600', '--bag', str(bag), '--no-progress'],
+                            '--sim-time', '600', '--bag', str(bag), '--no-progress', '--domain-id', str(domain_id)],
                            env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 90
-    while not (bag / 'metadata.yaml').exists() and not any(bag.glob('*.mcap')) and time.monotonic() < deadline:
-        time.sleep(0.5)
-    time.sleep(4.0)  # let the exploration run
+    exploring = _wait_until_exploring(domain_id, timeout=90.0)
+    time.sleep(1.0)  # let the exploration run
     os.killpg(cli.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole foreground group
     _, stderr = cli.communicate(timeout=60)
+    assert exploring, f'the exploration never started: {stderr}'
     assert cli.returncode == 130, stderr
     time.sleep(0.5)
     assert processes_of_session(cli.pid) == []
     messages = list(read_messages_rosbags(bag))
     assert len(messages) == len(list(read_messages_mcap(bag))) > 0
+    # Interrupted while exploring, not while starting up: the bag holds the loop's steps.
+    assert any(topic == '/tactex/rcp_targets' for topic, _, _, _ in messages)
 
 
 @pytest.mark.slow

@@ -15,7 +15,9 @@ from tactex_bringup.orchestrator import NODES
 
 REPO = Path(__file__).resolve().parents[1]
 MODULES = dict(NODES)
-EXIT_WITHIN = 5.0  # seconds from the kill to the CLI's exit
+# Seconds from the kill to the CLI's exit: a hang is what it catches. The stop gives the nodes 3 s of grace, then
+# the recorder its flush; on this shared 2-core machine that has taken 2-3x its usual time.
+EXIT_WITHIN = 15.0
 
 
 def wait_until_recording(bag, cli, timeout=120):

@@ -19,15 +19,19 @@ CENTER = np.array([0.0, 0.0, 0.25])  # every built-in object's bounding-box cent
 TOLERANCE = 0.008
 
 
-def on_own_surface(name, points):
-    """Per point: does it lie on the surface of the built-in ``name`` (box 10x7x5 cm, sphere r 4 cm)?"""
+def surface_distance(name, points):
+    """Per point: its distance to the surface of the built-in ``name`` (box 10x7x5 cm, sphere r 4 cm) [m]."""
     rel = points - CENTER
     if name == 'sphere':
-        return np.abs(np.linalg.norm(rel, axis=1) - 0.04) < TOLERANCE
-    half = np.array([0.05, 0.035, 0.025])
-    inside_grown = np.all(np.abs(rel) <= half + TOLERANCE, axis=1)
-    near_a_face = np.any(np.abs(np.abs(rel) - half) < TOLERANCE, axis=1)
-    return inside_grown & near_a_face
+        return np.abs(np.linalg.norm(rel, axis=1) - 0.04)
+    offset = np.abs(rel) - np.array([0.05, 0.035, 0.025])  # per axis, beyond (> 0) or inside (< 0) a face
+    outside = np.linalg.norm(np.maximum(offset, 0.0), axis=1)
+    return np.where(outside > 0.0, outside, -np.max(offset, axis=1))
+
+
+def on_own_surface(name, points):
+    """Per point: does it lie within TOLERANCE of the surface of the built-in ``name``?"""
+    return surface_distance(name, points) < TOLERANCE
 
 
 @pytest.mark.timeout(400)
@@ -69,6 +73,7 @@ def test_two_runs_at_once_do_not_see_each_other(tmp_path):
         foreign[name] = int(np.count_nonzero(~on_own_surface(name, points)))
         # the other object's surface would not explain the points: box and sphere are told apart
         other = 'sphere' if name == 'box' else 'box'
-        assert np.count_nonzero(on_own_surface(other, points)) < len(points)
+        own_distance, other_distance = (np.median(surface_distance(n, points)) for n in (name, other))
+        assert other_distance > 4 * own_distance, (own_distance, other_distance)
     print(f'foreign contact points: {foreign}')
     assert foreign == {'box': 0, 'sphere': 0}

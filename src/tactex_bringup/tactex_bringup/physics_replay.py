@@ -40,11 +40,11 @@ def replay_physics(bag):
     {'steps': commands applied, 'physics_ms_per_step': wall ms per control step of applying a command, stepping
     and reading the joint states and contacts (the sim node's work but its messages), 'real_time_factor': the
     control period over that (the bound physics alone sets; None without steps), 'max_state_error': the largest
-    |replayed - recorded| joint position of any recorded step (0.0: the replay is the run)}.
+    |replayed - recorded| joint position of any recorded step (0.0: the replay is the run), 'compared_states': how
+    many recorded joint states it was taken over}.
     """
     parameters = sim_parameters(bag)
     config = physics_config(parameters)
-    period_ns = round(config.time_step * 1e9) * config.substeps  # as the sim node stamps its steps
     home = {name: position for name, position in zip(parameters.get('home_joint_names', []),
                                                          parameters.get('home_joint_positions', [])) if name}
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -53,9 +53,10 @@ def replay_physics(bag):
     sim = HandSimulation(parameters['urdf_path'], parameters['object_mesh'], parameters['object_scale'],
                          parameters['object_position'], parameters['object_orientation'], home, config)
     try:
+        period_ns = sim.control_period_ns  # as the sim node stamps its steps
         index = {name: i for i, name in enumerate(sim.joint_names)}
         pipelined = parameters.get('pipelined', True)
-        steps, error, elapsed = 0, 0.0, 0.0
+        steps, error, elapsed, compared = 0, 0.0, 0.0, 0
         if pipelined:  # the world runs one step ahead, under the zero command (simulation.Lockstep)
             sim.step()
         for command in topic_messages(bag, 'joint_commands', store, JOINT_STATE):
@@ -75,6 +76,7 @@ def replay_physics(bag):
             steps += 1
             state = recorded.get(steps * period_ns)
             if state is not None:
+                compared += 1
                 error = max([error] + [abs(positions[index[name]] - value) for name, value in state.items()
                                        if name in index])
     finally:
@@ -82,4 +84,4 @@ def replay_physics(bag):
     per_step = elapsed / steps if steps else None
     return {'steps': steps, 'physics_ms_per_step': 1e3 * per_step if steps else None,
             'real_time_factor': config.time_step * config.substeps / per_step if steps else None,
-            'max_state_error': float(error)}
+            'max_state_error': float(error), 'compared_states': compared}

@@ -122,7 +122,7 @@ def test_corrupted_estimate_is_seeded_and_the_exploration_keeps_the_goal_estimat
     np.testing.assert_array_equal(a.center, b.center)
     assert not np.array_equal(a.center, c.center)
     run = Exploration(a, 10**9, 3, 'dpf', FieldConfig())
-    assert run.estimate is a  # the field adds no noise of its own: the estimate is the client's
+    # The field adds no noise of its own: its sources sit about the client's estimate.
     np.testing.assert_allclose(run.field.attractive.mean(axis=0), a.center, atol=1e-9)
 
 

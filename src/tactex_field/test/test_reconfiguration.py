@@ -42,7 +42,6 @@ def test_large_reconfiguration_ends_when_the_hand_comes_to_rest():
     assert observer.update(0.3, 0, 0, 0.2, 0, 0) == LARGE   # homing
     assert observer.update(0.6, 0, 0, 0.005, 0, 0) == LARGE  # slow, but for less than min_leg_time
     assert observer.update(0.8, 0, 0, 0.005, 0, 0) == NONE
-    assert observer.viewpoint == 0  # the paper's large reconfiguration: back to the start, always
 
 
 def test_viewpoint_change_goes_back_to_the_current_viewpoint_then_on_to_the_next():

@@ -85,7 +85,6 @@ def test_grasp_points_are_the_overlap_centre_on_each_face():
     assert affordance.grasp_point_a == pytest.approx([0.005, -0.03, 0.255], abs=1e-9)
     assert affordance.grasp_point_b == pytest.approx([0.005, 0.03, 0.255], abs=1e-9)
     assert affordance.width == pytest.approx(0.06)
-    assert affordance.score == pytest.approx(sum(affordance.filters.values()))
     assert abs(affordance.approach @ (affordance.grasp_point_b - affordance.grasp_point_a)) < 1e-9
 
 

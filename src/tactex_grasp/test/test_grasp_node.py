@@ -131,5 +131,6 @@ def test_fuzzed_requests_never_crash_the_node(node_client, data):
     request.override_values = data.draw(st.lists(st.floats(allow_nan=True, allow_infinity=True),
                                                  min_size=len(names), max_size=len(names) + 1))
     response = _call(executor, client, request)
-    assert isinstance(response.success, bool) and response.message
+    # Answered with a reason, and not by the node's last-resort handler (an exception it did not foresee).
+    assert response.message and not response.message.startswith('internal error'), response.message
     assert process.poll() is None, 'the grasp node died'

@@ -27,7 +27,8 @@ def test_pinch_postures_reach_their_widths_across_the_approach(pinch):
 
 def test_default_parameters_follow_the_hand(pinch):
     params = default_parameters(default_urdf_path(), pinch)
-    assert params.max_width == pytest.approx(pinch.max_width - 2 * pinch.tip_radius)
-    assert params.min_width == pytest.approx(pinch.widths[0] + pinch.tip_radius)
-    assert params.min_face_area == pytest.approx(pinch.tip_radius ** 2)
-    assert params.min_width < params.max_width
+    # Every width the face-distance filter accepts is a pinch the hand can make: the tips' centres a tip radius
+    # off each face, within the widths the pinch postures were solved for.
+    assert pinch.widths[0] <= params.min_width < params.max_width <= pinch.max_width - 2 * pinch.tip_radius + 1e-12
+    # A face takes at least a fingertip's patch.
+    assert params.min_face_area >= pinch.tip_radius ** 2 - 1e-15

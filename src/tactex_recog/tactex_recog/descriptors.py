@@ -66,11 +66,12 @@ class Descriptor:
 
 
 def d2_and_angles(points, normals, config=DescriptorConfig()):
-    """D2 distance histogram and normal-pair angle histogram (each sums to 1) of surface samples."""
+    """D2 distance histogram and normal-pair angle histogram (each sums to 1) of surface samples; distances beyond
+    ``d2_max`` (an object larger than the hand explores) count in the last bin."""
     rng = np.random.default_rng(config.seed)
     first = rng.integers(len(points), size=config.pairs)
     second = rng.integers(len(points), size=config.pairs)
-    distances = np.linalg.norm(points[first] - points[second], axis=1)
+    distances = np.minimum(np.linalg.norm(points[first] - points[second], axis=1), config.d2_max)
     cosines = np.clip(np.sum(normals[first] * normals[second], axis=1), -1.0, 1.0)
     d2, _ = np.histogram(distances, bins=config.d2_bins, range=(0.0, config.d2_max))
     angles, _ = np.histogram(np.arccos(cosines), bins=config.angle_bins, range=(0.0, np.pi))

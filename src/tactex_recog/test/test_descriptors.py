@@ -25,6 +25,11 @@ def test_histograms_are_distributions(rng, synthetic):
     d2, angles, spectrum = _blocks(synthetic.shapes['sphere']())
     np.testing.assert_allclose(d2.sum(), 1.0)
     np.testing.assert_allclose(angles.sum(), 1.0)
+    # Pairs farther apart than the histogram's range (a 37 cm diagonal against d2_max) still count, in its last bin.
+    large, _, _ = _blocks(trimesh.creation.box(extents=(0.3, 0.2, 0.1)))
+    assert DescriptorConfig().d2_max < 0.37
+    np.testing.assert_allclose(large.sum(), 1.0)
+    assert large[-1] > large[-2] > 0
     # A sphere's surface sits on one shell radius: its spectrum concentrates there, in degree 0.
     shells = spectrum.reshape(DescriptorConfig().shells, -1)
     assert shells[:, 0].argmax() == int(0.04 / (0.12 / 8))

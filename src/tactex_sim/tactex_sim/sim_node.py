@@ -16,6 +16,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
+from tactex_common.bounds import UNIT_TOLERANCE
 from tactex_common.conversions import ns_from_time, raw_contacts_to_msg, time_from_ns
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
@@ -88,7 +89,7 @@ class SimNode(Node):
         if home_names and len(home_positions) != len(home_names):
             raise ValueError("parameters 'home_joint_names' and 'home_joint_positions' differ in length")
         if len(object_position) != 3 or len(object_orientation) != 4 or \
-                not np.isclose(np.linalg.norm(object_orientation), 1.0, atol=1e-3):
+                not np.isclose(np.linalg.norm(object_orientation), 1.0, atol=UNIT_TOLERANCE):
             raise ValueError("parameters 'object_position' (3) / 'object_orientation' (unit quaternion, 4) are "
                              'malformed')
         config = physics_config(physics)

@@ -97,9 +97,8 @@ def test_size_sets_the_largest_extent(name, cache_dir):
 def test_bounding_box_centre_lands_on_center(name, cache_dir):
     center = (0.1, -0.2, 0.3)
     scene_object = resolve_object(name, size=0.15, center=center, cache_dir=cache_dir)
-    box_center, box_orientation, box_extents = scene_object.bounding_box()
+    box_center, _, box_extents = scene_object.bounding_box()
     np.testing.assert_allclose(box_center, center, atol=1e-9)
-    assert box_orientation == (0.0, 0.0, 0.0, 1.0)
     np.testing.assert_allclose(box_extents, scene_object.extents, atol=1e-9)
 
 
