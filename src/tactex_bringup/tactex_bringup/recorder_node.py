@@ -85,6 +85,10 @@ class Recorder(Node):
         self._subscriptions_by_topic = {}
         self._skipped = set()
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        # The messages are stamped from the reader's own /clock (_write_received), not the node clock, whose /clock
+        # subscription would wake this process once more every step: 0.3 ms of CPU per control step (session 26,
+        # three alternating pairs). rclpy has no public call to stop it; the time source is Node's own attribute.
+        self._time_source.detach_node()
         self._sim_time_ns = 0   # sim time of the last /clock received; 0 before the first, as a node clock has
         self._typestore = build_typestore()
         if foxglove_port:

@@ -112,17 +112,18 @@ def test_recorder_stamps_with_sim_time(node, tmp_path, prefixes):
     recorder = start_recorder('-p', f'bag_path:={bag}', '-p', f'topic_prefixes:={prefixes}', '-p', 'use_sim_time:=true')
     chat = None
     try:
-        # The node clock's subscription and the one that times (and with '/' records) the messages.
-        wait_for(lambda: clock.get_subscription_count() >= 2, 30, "the recorder's /clock subscriptions")
+        # One subscription times (and with '/' records) the messages; the node clock does not subscribe as well.
+        wait_for(lambda: clock.get_subscription_count() >= 1, 30, "the recorder's /clock subscription")
 
         def ticking(condition):
-            # The time source's /clock subscription is best effort and may miss a message: keep publishing.
+            # The timing subscription is best effort and may miss a message: keep publishing.
             def check():
                 clock.publish(Clock(clock=Time(sec=5, nanosec=250)))
                 return condition()
             return check
         settled = time.monotonic() + 0.5
         wait_for(ticking(lambda: time.monotonic() > settled), 5, 'the recorder to take /clock')
+        assert clock.get_subscription_count() == 1
         # The chat publisher appears only now, so the recorder has sim time before it subscribes to chat.
         chat = node.create_publisher(String, f'{NS}/chat', 1000)
         wait_for(ticking(lambda: chat.get_subscription_count() > 0), 30, 'the recorder to subscribe')
