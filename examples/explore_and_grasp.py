@@ -9,12 +9,14 @@ latest ``contact_cloud``: the final oriented point set of the exploration.
 """
 
 import argparse
+import sys
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from tactex_bringup.orchestrator import ExploreOptions, run_exploration
+from tactex_bringup.arguments import positive_int32
+from tactex_bringup.orchestrator import ExploreOptions, GraphError, run_exploration
 from tactex_common.resend import resend_until_answered
 from tactex_interfaces.srv import GetGraspAffordances
 
@@ -45,11 +47,14 @@ def main():
     parser.add_argument('--object', default='box')
     parser.add_argument('--sim-time', type=float, default=60.0)
     parser.add_argument('--seed', type=int, default=1)
-    parser.add_argument('--top', type=int, default=3)
+    parser.add_argument('--top', type=positive_int32, default=3, help='affordances to ask for')
     parser.add_argument('--bag', help='bag directory to create (default bags/<object>-seed<N>-<time>)')
     args = parser.parse_args()
 
-    options = ExploreOptions(object=args.object, sim_time=args.sim_time, seed=args.seed, bag=args.bag)
+    try:
+        options = ExploreOptions(object=args.object, sim_time=args.sim_time, seed=args.seed, bag=args.bag)
+    except ValueError as error:  # names the bad option
+        parser.error(str(error))
     answers = []
 
     def ask_for_grasps(run, summary):
@@ -68,7 +73,11 @@ def main():
             node.destroy_node()
             rclpy.try_shutdown(context=context)
 
-    summary = run_exploration(options, hold=ask_for_grasps)  # the graph stops when ask_for_grasps returns
+    try:
+        summary = run_exploration(options, hold=ask_for_grasps)  # the graph stops when ask_for_grasps returns
+    except (GraphError, RuntimeError, TimeoutError) as error:  # a node died, or the service did not answer
+        print(f'explore_and_grasp: {error}', file=sys.stderr)
+        return 1
     response = answers[0]
     print(f'bag {summary["bag"]}')
     print(f'grasp service: {response.message}')

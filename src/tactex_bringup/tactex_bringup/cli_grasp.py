@@ -248,8 +248,9 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
         for affordance in result.affordances:
             outcome = run_trial(urdf, pinch, scene, (affordance.grasp_point_a, affordance.grasp_point_b,
                                                      affordance.approach), config or TrialConfig(), offset, points)
-            ranks.append({'success': outcome.success, 'lifted': round(outcome.lifted, 4), 'reason': outcome.reason,
-                          'held': outcome.held, 'swing_deg': round(math.degrees(outcome.swing), 1)})
+            ranks.append({'success': outcome.success, 'lifted': round(outcome.lifted, 4), 'in_hand': outcome.in_hand,
+                          'reason': outcome.reason, 'held': outcome.held,
+                          'swing_deg': round(math.degrees(outcome.swing), 1)})
             if outcome.success:
                 break
         outcomes.append({'offset': offset, 'ranks': ranks})

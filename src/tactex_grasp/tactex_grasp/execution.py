@@ -17,6 +17,8 @@ force), lifts ``lift_height`` within ``lift_time`` and holds ``hold_time``. Succ
 
 from dataclasses import dataclass
 import hashlib
+import itertools
+import os
 from pathlib import Path
 import tempfile
 
@@ -71,7 +73,7 @@ class TrialConfig:
     approach_time: float = 0.6             # [s]
     close_time: float = 0.6                # [s]
     lift_height: float = 0.10              # [m]
-    lift_time: float = 1.0                 # must be <= 1.5 s [s]
+    lift_time: float = 1.0                 # [s]
     hold_time: float = 1.0                 # [s]
     grip_effort_scale: float = 1.0         # finger motor force cap, times the URDF effort
     success_fraction: float = 0.8          # lifted at least this fraction of lift_height
@@ -97,18 +99,21 @@ class TrialResult:
     swing: float = 0.0         # the object's rotation relative to the palm from the closed grip to the end [rad]
 
 
-def convex_decomposition(mesh_path, resolution=200000, cache_dir=None):
-    """Path of a V-HACD decomposition of ``mesh_path`` (pybullet.vhacd), cached by the mesh's content."""
+def convex_decomposition(mesh_path, resolution):
+    """Path of a V-HACD decomposition of ``mesh_path`` (pybullet.vhacd), cached in the temporary directory by the
+    mesh's content and the ``resolution``."""
     data = Path(mesh_path).read_bytes()
     key = hashlib.sha1(data + str(resolution).encode()).hexdigest()[:16]
-    cache = Path(cache_dir or Path(tempfile.gettempdir()) / 'tactex-vhacd')
+    cache = Path(tempfile.gettempdir()) / 'tactex-vhacd'
     cache.mkdir(parents=True, exist_ok=True)
     target = cache / f'{Path(mesh_path).stem}-{key}.obj'
     if not target.exists():
-        partial = target.with_suffix('.partial.obj')
+        # A file of its own, moved into place whole: two first runs at once must not write one file.
+        handle, partial = tempfile.mkstemp(suffix='.partial.obj', dir=cache)
+        os.close(handle)
         with quiet_c_output():
-            pybullet.vhacd(str(mesh_path), str(partial), str(cache / 'vhacd.log'), resolution=resolution)
-        partial.rename(target)
+            pybullet.vhacd(str(mesh_path), partial, str(cache / 'vhacd.log'), resolution=resolution)
+        os.replace(partial, target)
     return str(target)
 
 
@@ -133,6 +138,23 @@ def wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, width):
     return centre - rotation @ (0.5 * (thumb + fingers)), rotation
 
 
+def wrist_angles(rotation, lower, upper):
+    """(yaw, pitch, roll) of the wrist's Z-Y-X chain giving ``rotation`` within the joint limits ``lower`` and
+    ``upper`` (3 each, [rad]), or None when no such angles exist.
+
+    A rotation has two Z-Y-X angle sets, (y, p, r) and (y + pi, pi - p, r + pi), each angle also 2 pi further
+    round; the first within the limits wins, the principal set first.
+    """
+    yaw, pitch, roll = Rotation.from_matrix(rotation).as_euler('ZYX')
+    lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+    for base in ((yaw, pitch, roll), (yaw + np.pi, np.pi - pitch, roll + np.pi)):
+        for turns in itertools.product((0.0, -2 * np.pi, 2 * np.pi), repeat=3):
+            angles = np.asarray(base) + turns
+            if np.all(angles >= lower) and np.all(angles <= upper):
+                return tuple(float(a) for a in angles)
+    return None
+
+
 class GraspTrial:
     """One PyBullet world with the hand, a table and the object as a dynamic body."""
 
@@ -150,13 +172,18 @@ class GraspTrial:
         table = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[0.3, 0.3, 0.02])
         self.table = client.createMultiBody(0.0, table, basePosition=[0.0, 0.0, bottom - 0.02])
         self.table_top = bottom
+        # PyBullet's base frame is the centre of mass: the collision shape sits offset from it, so the mass is
+        # where the solid's is (a mesh's origin can lie outside it, as the duck's does).
+        centre_of_mass = np.array(mesh.center_mass if mesh.is_volume else mesh.centroid, dtype=float)
         shape = client.createCollisionShape(pybullet.GEOM_MESH, meshScale=[scale] * 3,
-                                            fileName=convex_decomposition(mesh_path, config.vhacd_resolution))
-        self.object = client.createMultiBody(config.object_mass, shape, basePosition=list(position),
+                                            fileName=convex_decomposition(mesh_path, config.vhacd_resolution),
+                                            collisionFramePosition=list(-centre_of_mass))
+        self.object = client.createMultiBody(config.object_mass, shape,
+                                             basePosition=list(np.asarray(position) + rotation.apply(centre_of_mass)),
                                              baseOrientation=list(orientation))
         with quiet_c_output():
             self.hand = client.loadURDF(str(urdf_path), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        self.joints, self._efforts, self._pinch_links = {}, {}, set()
+        self.joints, self._efforts, self._limits, self._pinch_links = {}, {}, {}, set()
         for index in range(client.getNumJoints(self.hand)):
             info = client.getJointInfo(self.hand, index)
             client.changeDynamics(self.hand, index, lateralFriction=config.friction,
@@ -164,11 +191,13 @@ class GraspTrial:
             if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
                 self.joints[info[1].decode()] = index
                 self._efforts[info[1].decode()] = info[10]
+                self._limits[info[1].decode()] = (info[8], info[9])
             # The pinching fingers' outer phalanges may touch during the approach; anything else stops it.
             link = info[12].decode()
             if link == PALM:
                 self._palm = index
-            if link.startswith(_PINCH_FINGERS) and link.endswith(('_distal', '_tip_sensor', '_middle')):
+            if link.startswith(_PINCH_FINGERS) and link.endswith(('_distal', '_tip_sensor', '_middle',
+                                                                  '_middle_sensor')):
                 self._pinch_links.add(index)
         for body in (self.object, self.table):
             client.changeDynamics(body, -1, lateralFriction=config.friction)
@@ -217,9 +246,17 @@ class GraspTrial:
                     return raised_a, raised_b, direction
         return a, b, approach
 
+    def _wrist_angles(self, rotation):
+        """The wrist joints' angles for the hand ``rotation`` within their limits, or None."""
+        lower, upper = zip(*(self._limits[name] for name in ARM_JOINTS[3:]))
+        return wrist_angles(rotation, lower, upper)
+
     def _pose_clear(self, pinch, grasp_point_a, grasp_point_b, approach, open_width, centres, radii, tree):
-        """Whether the opened hand placed on the grasp points keeps clear of the explored points and the table."""
+        """Whether the opened hand placed on the grasp points keeps clear of the explored points and the table,
+        with its wrist within the joint limits."""
         position, rotation = wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, open_width)
+        if self._wrist_angles(rotation) is None:
+            return False
         world = position + centres @ rotation.T
         if np.min(world[:, 2] - radii) < self.table_top + self.config.table_margin:
             return False
@@ -235,7 +272,7 @@ class GraspTrial:
         return np.array([self._client.getJointState(self.hand, self.joints[n])[0] for n in ARM_JOINTS[:3]])
 
     def object_position(self):
-        """World position of the object's base."""
+        """World position of the object's centre of mass."""
         return np.array(self._client.getBasePositionAndOrientation(self.object)[0])
 
     def execute(self, pinch, grasp_point_a, grasp_point_b, approach, points=None):
@@ -253,9 +290,11 @@ class GraspTrial:
         grasp_point_a, grasp_point_b, approach = self._clear_pose(pinch, grasp_point_a, grasp_point_b, approach,
                                                                   open_width, points)
         position, rotation = wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, open_width)
-        yaw, pitch, roll = Rotation.from_matrix(rotation).as_euler('ZYX')
+        angles = self._wrist_angles(rotation)
+        if angles is None:
+            return TrialResult(False, 0.0, False, 'the wrist cannot turn the hand to the grasp within its limits')
         start = position - cfg.approach_distance * rotation @ pinch.approach
-        wrist = dict(zip(ARM_JOINTS[3:], (yaw, pitch, roll)))
+        wrist = dict(zip(ARM_JOINTS[3:], angles))
         open_posture = pinch.posture(open_width)
         closed_posture = pinch.posture(max(width - cfg.squeeze, 0.0))
         pose = {**dict(zip(ARM_JOINTS[:3], start)), **wrist, **open_posture}

@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 import trimesh
 
-from tactex_grasp.execution import TrialConfig, run_trial, wrist_pose
+from tactex_grasp.execution import GraspTrial, TrialConfig, run_trial, wrist_angles, wrist_pose
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
 
@@ -22,6 +22,33 @@ def test_wrist_pose_puts_the_pinch_on_the_grasp_line(pinch):
     assert (fingers - thumb) / np.linalg.norm(fingers - thumb) == pytest.approx(axis, abs=1e-9)
     palm = rotation @ pinch.approach
     assert palm @ approach > 0.99 * np.linalg.norm(approach - (approach @ axis) * axis)
+
+
+def test_wrist_angles_stay_within_the_joint_limits_for_the_same_rotation():
+    # A yaw of 3.135 rad: the principal Z-Y-X angles lie past a +-3.1 rad limit, the other set within it.
+    rotation = Rotation.from_euler('ZYX', [3.135, 0.4, -0.3]).as_matrix()
+    angles = wrist_angles(rotation, [-3.1] * 3, [3.1] * 3)
+    assert angles is not None and all(abs(a) <= 3.1 for a in angles)
+    np.testing.assert_allclose(Rotation.from_euler('ZYX', angles).as_matrix(), rotation, atol=1e-12)
+    assert wrist_angles(np.eye(3), [0.5] * 3, [1.0] * 3) is None  # no angle set reaches it
+
+
+def test_the_object_s_mass_sits_at_its_solid_s_centre(tmp_path):
+    # A box whose mesh origin lies 20 cm from the box, as a mesh's origin can lie outside its solid.
+    mesh = trimesh.creation.box(extents=(0.06, 0.04, 0.04))
+    mesh.apply_translation((0.2, 0.0, 0.0))
+    path = tmp_path / 'offset_box.obj'
+    mesh.export(path)
+    orientation = Rotation.from_euler('z', 0.5)
+    trial = GraspTrial(default_urdf_path(), path, 1.0, (0.0, 0.0, 0.3), orientation.as_quat())
+    try:
+        centre = [0.0, 0.0, 0.3] + orientation.apply([0.2, 0.0, 0.0])
+        np.testing.assert_allclose(trial.object_position(), centre, atol=1e-6)
+        # ... and its collision shape where the mesh puts the box: about that centre.
+        lower, upper = trial._client.getAABB(trial.object)
+        np.testing.assert_allclose(0.5 * (np.array(lower) + upper), centre, atol=2e-3)
+    finally:
+        trial.close()
 
 
 def test_a_grasp_wider_than_the_hand_fails_without_simulating_a_lift(pinch):
