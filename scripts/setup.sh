@@ -22,22 +22,32 @@ stamp_ok() {  # stamp_ok NAME HASH: true when stage NAME last ran with inputs ha
 stamp_set() { mkdir -p "$stamps"; echo "$2" > "$stamps/$1"; }
 hash_of() { cat "$@" | sha256sum | cut -d' ' -f1; }
 
-# 1. Debian libraries open3d needs (only installable as root; otherwise say what is missing).
+# 1. Debian libraries open3d needs (libOpen3D links libEGL, libGL, libgomp and libusb), as root or by sudo
+# without a password; else stop, naming them: nothing works without them.
 missing=()
-for lib in libusb-1.0-0 libgl1 libgomp1; do
+for lib in libusb-1.0-0 libgl1 libegl1 libgomp1; do
   dpkg-query -W -f='${Status}' "$lib" 2>/dev/null | grep -q "install ok installed" || missing+=("$lib")
 done
 if [ ${#missing[@]} -gt 0 ]; then
-  if [ "$(id -u)" = 0 ]; then
-    echo "setup: installing Debian packages ${missing[*]}"
-    apt-get install -y -q "${missing[@]}" >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q "${missing[@]}" >/dev/null; }
-  else
-    echo "setup: missing Debian packages ${missing[*]} (run 'sudo apt-get install ${missing[*]}')" >&2
-  fi
+  apt=(apt-get)
+  [ "$(id -u)" = 0 ] || { sudo -n true 2>/dev/null && apt=(sudo -n apt-get); } || {
+    echo "setup: missing Debian packages ${missing[*]}: run 'sudo apt-get install ${missing[*]}'" >&2; exit 1; }
+  echo "setup: installing Debian packages ${missing[*]}"
+  "${apt[@]}" install -y -q "${missing[@]}" >/dev/null 2>&1 \
+    || { "${apt[@]}" update -q >/dev/null && "${apt[@]}" install -y -q "${missing[@]}" >/dev/null; }
 fi
 
-# 2. venv with the pinned wheels.
-[ -x "$venv/bin/python" ] || { echo "setup: creating $venv"; "$python_bin" -m venv "$venv"; }
+# 2. venv with the pinned wheels, on Python 3.11 (the ROS wheels are cp311 only).
+is_python311() { "$1" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' 2>/dev/null; }
+if [ -x "$venv/bin/python" ] && ! is_python311 "$venv/bin/python"; then
+  echo "setup: $venv is not Python 3.11; recreating it"
+  rm -rf "$venv"
+fi
+if [ ! -x "$venv/bin/python" ]; then
+  is_python311 "$python_bin" || { echo "setup: Python 3.11 is needed ('$python_bin' is another; set PYTHON)" >&2; exit 1; }
+  echo "setup: creating $venv"
+  "$python_bin" -m venv "$venv"
+fi
 req_hash=$(hash_of requirements.txt)
 if ! stamp_ok requirements "$req_hash"; then
   echo "setup: installing pinned requirements"
@@ -59,10 +69,16 @@ if ! stamp_ok cmake-fix "$req_hash"; then
 fi
 
 # 4. Interfaces: plain CMake build installed into the venv prefix (colcon works too, see README).
-iface_hash=$(hash_of $(find src/tactex_interfaces -type f | sort) <(echo "$req_hash"))
+# The stamp covers the files' names too: a renamed message must be built (and its old name's files removed).
+iface_files=$(find src/tactex_interfaces -type f | sort)
+iface_hash=$(hash_of $iface_files <(echo "$iface_files" "$req_hash"))
 if ! stamp_ok interfaces "$iface_hash"; then
   echo "setup: building tactex_interfaces"
   export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv"
+  # What the last build installed goes first: cmake --install adds files, it never removes any.
+  if [ -f build/tactex_interfaces/install_manifest.txt ]; then
+    tr '\n' '\0' < build/tactex_interfaces/install_manifest.txt | xargs -0 rm -f
+  fi
   rm -rf build/tactex_interfaces; mkdir -p build
   cmake -S src/tactex_interfaces -B build/tactex_interfaces -DCMAKE_INSTALL_PREFIX="$venv" \
     -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release >build/cmake.log 2>&1 \

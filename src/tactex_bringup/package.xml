@@ -26,10 +26,10 @@
   <exec_depend>tactex_grasp</exec_depend>
   <exec_depend>tactex_recog</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-trimesh</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-pybullet</exec_depend>
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>python3-psutil</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -15,7 +15,7 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-open3d</exec_depend>
+  <exec_depend>python3-open3d-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -20,8 +20,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-shapely</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-trimesh</exec_depend>
-  <exec_depend>pybullet</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
+  <exec_depend>python3-pybullet-pip</exec_depend>
   <exec_depend>pinocchio</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

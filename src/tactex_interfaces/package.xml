@@ -16,6 +16,7 @@
   <depend>sensor_msgs</depend>
   <depend>shape_msgs</depend>
   <depend>visualization_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>

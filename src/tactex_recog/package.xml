@@ -16,8 +16,8 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-trimesh</exec_depend>
-  <exec_depend>python3-open3d</exec_depend>
+  <exec_depend>python3-trimesh-pip</exec_depend>
+  <exec_depend>python3-open3d-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>std_msgs</test_depend>

@@ -16,6 +16,7 @@
   <exec_depend>pinocchio</exec_depend>
 
   <test_depend>tactex_sim</test_depend>
+  <test_depend>python3-pybullet-pip</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
