@@ -3,6 +3,7 @@
 import json
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -184,3 +185,50 @@ def test_an_exploration_ends_on_its_coverage_target_as_a_success(tmp_path, run_t
     summary = json.loads((tmp_path / 'summary.json').read_text())
     assert summary['termination'] == 'coverage_target' and summary['sim_time_s'] < 30.0
     assert summary['coverage_estimate'] >= 0.05
+
+
+_DECLARED = '''
+import importlib, sys
+import rclpy
+from rclpy.node import Node
+name, module, *ros_args = sys.argv[1:]
+rclpy.init(args=['--ros-args', '-r', f'__node:={name}', *ros_args])
+classes = [c for c in vars(importlib.import_module(module)).values()
+           if isinstance(c, type) and issubclass(c, Node) and c.__module__ == module]
+node = classes[0]()
+print(' '.join(node.list_parameters([], 0).names))
+node.destroy_node()
+'''
+
+
+def _readme_parameter_table():
+    """{node: set of parameter names} of the README's Parameters table (``a.{b, c}`` stands for a.b and a.c)."""
+    text = (Path(__file__).resolve().parents[1] / 'README.md').read_text()
+    table = text[text.index('## Parameters'):text.index('## Benchmarks')]
+    rows = {}
+    for node, names in re.findall(r'^\| (\w+) \| `([^`]*)`', table, re.MULTILINE):
+        names = re.sub(r'(\w+)\.\{([^}]*)\}', lambda m: ', '.join(f'{m[1]}.{n.strip()}' for n in m[2].split(',')),
+                       names)
+        rows[node] = {name.strip() for name in names.split(',')}
+    return rows
+
+
+def test_the_readme_parameter_table_lists_what_each_node_declares(short_run, tmp_path):
+    from tactex_bringup.orchestrator import NODES
+    from tactex_common.domains import DomainLease, ros_environment
+    out, _ = short_run
+    logs = out / 'bag' / 'logs'
+    table = _readme_parameter_table()
+    assert set(dict(NODES)) <= set(table)
+    with DomainLease() as lease:  # the nodes are only built, never spun: a domain of their own all the same
+        env = dict(ros_environment(lease.domain_id), AMENT_PREFIX_PATH=sys.prefix)
+        for name, module in NODES:
+            args = ['--params-file', str(logs / 'params.yaml'), '--params-file', str(logs / 'run_params.yaml')]
+            if name == 'recorder':
+                args += ['-p', f'bag_path:={tmp_path / name}']  # a bag it may create
+            result = subprocess.run([sys.executable, '-c', _DECLARED, name, module, *args], capture_output=True,
+                                    text=True, timeout=120, env=env)
+            assert result.returncode == 0, result.stderr
+            names = result.stdout.strip().splitlines()[-1]  # after what a node prints itself (PyBullet's argv[0]=)
+            declared = set(names.split()) - {'use_sim_time', 'start_type_description_service'}  # rclpy's own
+            assert declared == table[name], (name, declared ^ table[name])
