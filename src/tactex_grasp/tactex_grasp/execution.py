@@ -60,6 +60,7 @@ class TrialConfig:
                                               75.0, -75.0, 90.0, -90.0]))
     raise_step: float = 0.002              # grasp points move back against the approach in these steps [m]
     max_raise: float = 0.06                # ... by at most this (the pinch then holds near an edge) [m]
+    raise_support: float = 0.003           # ... while both keep an explored point this close: on their faces [m]
     path_step: float = 0.01                # the way in is checked for collisions at this spacing [m]
     body_margin: float = 0.005             # hand spheres keep this from explored points: object pose error [m]
     table_margin: float = 0.005            # hand spheres stay this far above the table [m]
@@ -228,7 +229,9 @@ class GraspTrial:
         ``approach_tilts``. A pose is clear when every sphere of the opened hand (``PinchModel.body_spheres``)
         keeps ``body_margin`` from the explored ``points`` and ``table_margin`` above the table, at the grasp and
         at every ``path_step`` back along the hand's approach up to ``approach_distance`` (where it starts). The
-        smallest raise wins, then the smaller tilt. Without a clear pose the affordance comes back unchanged.
+        smallest raise wins, then the smaller tilt. A raise stops where an explored point no longer lies within
+        ``raise_support`` of both grasp points: they would have left the faces. Returns the pose and whether it is
+        clear; without a clear pose the affordance comes back unchanged.
         """
         cfg = self.config
         a, b = np.asarray(grasp_point_a, float), np.asarray(grasp_point_b, float)
@@ -239,12 +242,14 @@ class GraspTrial:
         backs = np.arange(0.0, cfg.approach_distance + 1e-9, cfg.path_step)
         for lift in np.arange(0.0, cfg.max_raise + 1e-9, cfg.raise_step):
             raised_a, raised_b = a - lift * approach, b - lift * approach
+            if lift > 0 and tree is not None and np.max(tree.query([raised_a, raised_b])[0]) > cfg.raise_support:
+                break
             for tilt in sorted(cfg.approach_tilts, key=abs):
                 direction = Rotation.from_rotvec(tilt * axis).apply(approach)
                 if all(self._pose_clear(pinch, raised_a - back * direction, raised_b - back * direction, direction,
                                         open_width, centres, radii, tree) for back in backs):
-                    return raised_a, raised_b, direction
-        return a, b, approach
+                    return raised_a, raised_b, direction, True
+        return a, b, approach, False
 
     def _wrist_angles(self, rotation):
         """The wrist joints' angles for the hand ``rotation`` within their limits, or None."""
@@ -287,8 +292,8 @@ class GraspTrial:
         if width > pinch.max_width:
             return TrialResult(False, 0.0, False, f'grasp width {width:.3f} m exceeds the pinch spread')
         open_width = min(width + 2 * cfg.clearance, pinch.max_width)
-        grasp_point_a, grasp_point_b, approach = self._clear_pose(pinch, grasp_point_a, grasp_point_b, approach,
-                                                                  open_width, points)
+        grasp_point_a, grasp_point_b, approach, clear = self._clear_pose(pinch, grasp_point_a, grasp_point_b,
+                                                                         approach, open_width, points)
         position, rotation = wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, open_width)
         angles = self._wrist_angles(rotation)
         if angles is None:
@@ -344,6 +349,8 @@ class GraspTrial:
         reason = 'lifted and held' if success else ('dropped' if not in_hand else f'lifted only {lifted:.3f} m')
         if fixture is not None:
             reason += f' (tips over by {np.degrees(tilt):.0f} deg on the table: held in a fixture until closed)'
+        if not clear:
+            reason += ' (no collision-free way in: the hand came in on the affordance as planned)'
         return TrialResult(success, lifted, in_hand, reason, held=fixture is not None, swing=swing)
 
     def _object_in_palm(self):

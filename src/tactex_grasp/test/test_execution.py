@@ -51,6 +51,22 @@ def test_the_object_s_mass_sits_at_its_solid_s_centre(tmp_path):
         trial.close()
 
 
+def test_the_way_in_keeps_the_grasp_points_on_the_explored_faces(pinch):
+    box = resolve_object('box')  # 10 x 7 x 5 cm: the y faces end 5 cm either side of the centre along x
+    centre = np.asarray(box.position)
+    points, _ = trimesh.sample.sample_surface(box.world_mesh(), 20000, seed=0)
+    a, b = centre - [0.0, 0.035, 0.0], centre + [0.0, 0.035, 0.0]
+    config = TrialConfig()
+    trial = GraspTrial(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation, config)
+    try:
+        # Coming in along -x, the first clear pose lies past the faces' end: 54 mm along them, 4 mm beyond it.
+        raised_a, raised_b, _, _ = trial._clear_pose(pinch, a, b, np.array([-1.0, 0.0, 0.0]), 0.09, points)
+    finally:
+        trial.close()
+    distances = np.linalg.norm(points[:, None, :] - np.array([raised_a, raised_b])[None], axis=2).min(axis=0)
+    assert np.all(distances <= config.raise_support)
+
+
 def test_a_grasp_wider_than_the_hand_fails_without_simulating_a_lift(pinch):
     scene = resolve_object('box')
     a, b = np.array([0.0, 0.1, 0.25]), np.array([0.0, -0.1, 0.25])
