@@ -29,6 +29,8 @@ STRETCHED = {'ring_mcp': -0.2, 'ring_pip': 0.0, 'ring_dip': 0.0,
 # holds to it: the distal joints most.
 _STRAIGHT = np.array([0.4, 0.3, 0.1, 0.1, 0.0, 1.3, 0.1, 0.1, 0.0, 1.3, 0.1, 0.1])
 _STRAIGHTNESS = np.array([0.01, 0.01, 0.05, 0.05, 0.01, 0.01, 0.05, 0.05, 0.01, 0.01, 0.05, 0.05])
+# The pinch family is solved from _MAX_WIDTH down in _WIDTH_STEP steps [m] (posture interpolates between them);
+# a width counts as reached when the tips' surfaces end within _WIDTH_TOLERANCE of it [m].
 _WIDTH_STEP = 0.01
 _MAX_WIDTH = 0.15
 _WIDTH_TOLERANCE = 0.002
@@ -186,6 +188,8 @@ class PinchModel:
             outward = [(thumb - knuckles[0]) @ axis, (knuckles[1] - index) @ axis, (knuckles[2] - middle) @ axis]
             clearance = [knuckle_weight * max(0.0, self._knuckle_margin - o) for o in outward]
             return np.concatenate([
+                # Weights relative to the width's (1): the axis across the approach is held 10 times, the depth in
+                # front of the palm 3 times as hard (hand-tuned with the rest of the family's residuals).
                 [np.linalg.norm(gap) - self._reach - width,
                  10.0 * (gap @ self.approach),                     # pinch axis across the approach
                  3.0 * (centre @ self.approach - depth),
