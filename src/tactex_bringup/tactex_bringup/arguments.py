@@ -107,6 +107,15 @@ def require_output_file(path, option):
     _require_directory_below(target.parent, path, option)
 
 
+def write_output_json(path, data, indent=2):
+    """Write ``data`` as JSON to the output file ``path`` that ``require_output_file`` passed, making its missing
+    directories."""
+    import json
+    from pathlib import Path
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(data, indent=indent), encoding='utf-8')
+
+
 def _require_directory_below(directory, path, option):
     """Raise ValueError naming ``option`` and ``path`` when ``directory`` exists as a file or lies below one."""
     existing = next(candidate for candidate in (directory.absolute(), *directory.absolute().parents)

@@ -5,7 +5,6 @@ private ROS domain, or with ``--live`` the one of a running graph) and prints th
 realises the best affordances in a fresh PyBullet world with the object dynamic, lifts and reports the success.
 """
 
-import json
 import math
 from pathlib import Path
 import sys
@@ -184,7 +183,7 @@ def grasps_command(args, console):
                       f"{_fmt(r['grasp_points'][0])} | {_fmt(r['grasp_points'][1])}")
     console.print(table)
     if args.json:
-        _write_json(args.json, [{k: v for k, v in r.items() if k != 'boundaries'} for r in records])
+        arguments.write_output_json(args.json, [{k: v for k, v in r.items() if k != 'boundaries'} for r in records])
     if args.report:
         from tactex_grasp.report import render
         Path(args.report).mkdir(parents=True, exist_ok=True)
@@ -192,12 +191,6 @@ def grasps_command(args, console):
         render(target, points, records, title=f'{Path(args.bag).name}: {len(records)} grasp affordances')
         console.print(f'report: {target}')
     return 0
-
-
-def _write_json(path, data):
-    """Write ``data`` to the output file ``path`` checked before the run, making its missing directories."""
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(data, indent=2))
 
 
 def _fmt(vector):
@@ -290,5 +283,5 @@ def grasp_test_command(args, console):
         table.add_row(key, f'{value:.2f}' if isinstance(value, float) else str(value))
     console.print(table)
     if args.json:
-        _write_json(args.json, report)
+        arguments.write_output_json(args.json, report)
     return 0

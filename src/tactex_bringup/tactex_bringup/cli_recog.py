@@ -127,8 +127,7 @@ def recognize_handler(args, console):
                   + ', '.join(f'{a["label"]} {a["confidence"]:.2f}' for a in answer['alternatives'][:4]),
                   markup=False, highlight=False)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(answer, indent=1), encoding='utf-8')
+        arguments.write_output_json(args.json, answer, indent=1)
     return EXIT_OK
 
 

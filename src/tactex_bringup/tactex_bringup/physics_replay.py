@@ -83,5 +83,5 @@ def replay_physics(bag):
         sim.close()
     per_step = elapsed / steps if steps else None
     return {'steps': steps, 'physics_ms_per_step': 1e3 * per_step if steps else None,
-            'real_time_factor': config.time_step * config.substeps / per_step if steps else None,
+            'real_time_factor': period_ns / 1e9 / per_step if steps else None,
             'max_state_error': float(error), 'compared_states': compared}

@@ -331,8 +331,11 @@ def candidate_pairs(faces, params):
     if len(faces) < 2:
         return np.zeros((0, 2), dtype=int)
     centres, normals = _planes(faces)
-    radii = np.array([np.linalg.norm(boundary - centre, axis=1).max(initial=0.0)
-                      for boundary, centre in zip(face_boundaries(faces), centres)])
+    # A face's outline is in plane coordinates about its centre: its radius needs no 3D boundary.
+    outline, owner = shapely.get_coordinates(shapely.get_exterior_ring([face.polygon for face in faces]),
+                                             return_index=True)
+    radii = np.zeros(len(faces))
+    np.maximum.at(radii, owner, np.linalg.norm(outline, axis=1))
     pairs = cKDTree(centres).query_pairs(params.max_width + 2.0 * radii.max() + 1e-9, output_type='ndarray')
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     a, b = pairs[:, 0], pairs[:, 1]

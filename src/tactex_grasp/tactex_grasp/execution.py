@@ -184,7 +184,7 @@ class GraspTrial:
                                              baseOrientation=list(orientation))
         with quiet_c_output():
             self.hand = client.loadURDF(str(urdf_path), useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE)
-        self.joints, self._efforts, self._limits, self._pinch_links = {}, {}, {}, set()
+        self.joints, self._efforts, limits, self._pinch_links = {}, {}, {}, set()
         for index in range(client.getNumJoints(self.hand)):
             info = client.getJointInfo(self.hand, index)
             client.changeDynamics(self.hand, index, lateralFriction=config.friction,
@@ -192,7 +192,7 @@ class GraspTrial:
             if info[2] in (pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC):
                 self.joints[info[1].decode()] = index
                 self._efforts[info[1].decode()] = info[10]
-                self._limits[info[1].decode()] = (info[8], info[9])
+                limits[info[1].decode()] = (info[8], info[9])
             # The pinching fingers' outer phalanges may touch during the approach; anything else stops it.
             link = info[12].decode()
             if link == PALM:
@@ -202,6 +202,7 @@ class GraspTrial:
                 self._pinch_links.add(index)
         for body in (self.object, self.table):
             client.changeDynamics(body, -1, lateralFriction=config.friction)
+        self._wrist_limits = tuple(zip(*(limits[name] for name in ARM_JOINTS[3:])))  # (lower, upper)
 
     def close(self):
         """Disconnect the physics world."""
@@ -222,16 +223,16 @@ class GraspTrial:
             self._client.stepSimulation()
 
     def _clear_pose(self, pinch, grasp_point_a, grasp_point_b, approach, open_width, points):
-        """(grasp point a, grasp point b, hand approach) of the deepest collision-free way in.
+        """(grasp point a, grasp point b, hand approach, clear) of the deepest collision-free way in.
 
         The grasp points may move back against the affordance's ``approach`` (along the faces) in ``raise_step``
         steps up to ``max_raise``; the hand may come in along that approach turned about the grasp axis by any of
-        ``approach_tilts``. A pose is clear when every sphere of the opened hand (``PinchModel.body_spheres``)
-        keeps ``body_margin`` from the explored ``points`` and ``table_margin`` above the table, at the grasp and
-        at every ``path_step`` back along the hand's approach up to ``approach_distance`` (where it starts). The
-        smallest raise wins, then the smaller tilt. A raise stops where an explored point no longer lies within
-        ``raise_support`` of both grasp points: they would have left the faces. Returns the pose and whether it is
-        clear; without a clear pose the affordance comes back unchanged.
+        ``approach_tilts``. A pose is clear when the wrist reaches it within its joint limits and every sphere of
+        the opened hand (``PinchModel.body_spheres``) keeps ``body_margin`` from the explored ``points`` and
+        ``table_margin`` above the table, at the grasp and at every ``path_step`` back along the hand's approach up
+        to ``approach_distance`` (where it starts). The smallest raise wins, then the smaller tilt. A raise stops
+        where an explored point no longer lies within ``raise_support`` of both grasp points: they would have left
+        the faces. Without a clear pose the affordance comes back unchanged.
         """
         cfg = self.config
         a, b = np.asarray(grasp_point_a, float), np.asarray(grasp_point_b, float)
@@ -246,6 +247,9 @@ class GraspTrial:
                 break
             for tilt in sorted(cfg.approach_tilts, key=abs):
                 direction = Rotation.from_rotvec(tilt * axis).apply(approach)
+                # The hand's rotation follows from the grasp line and the direction alone, the same all the way in.
+                if self._wrist_angles(wrist_pose(pinch, raised_a, raised_b, direction, open_width)[1]) is None:
+                    continue
                 if all(self._pose_clear(pinch, raised_a - back * direction, raised_b - back * direction, direction,
                                         open_width, centres, radii, tree) for back in backs):
                     return raised_a, raised_b, direction, True
@@ -253,15 +257,11 @@ class GraspTrial:
 
     def _wrist_angles(self, rotation):
         """The wrist joints' angles for the hand ``rotation`` within their limits, or None."""
-        lower, upper = zip(*(self._limits[name] for name in ARM_JOINTS[3:]))
-        return wrist_angles(rotation, lower, upper)
+        return wrist_angles(rotation, *self._wrist_limits)
 
     def _pose_clear(self, pinch, grasp_point_a, grasp_point_b, approach, open_width, centres, radii, tree):
-        """Whether the opened hand placed on the grasp points keeps clear of the explored points and the table,
-        with its wrist within the joint limits."""
+        """Whether the opened hand placed on the grasp points keeps clear of the explored points and the table."""
         position, rotation = wrist_pose(pinch, grasp_point_a, grasp_point_b, approach, open_width)
-        if self._wrist_angles(rotation) is None:
-            return False
         world = position + centres @ rotation.T
         if np.min(world[:, 2] - radii) < self.table_top + self.config.table_margin:
             return False
