@@ -225,6 +225,17 @@ def final_cloud(path):
         raise BagError(f'bag {path}: bad contact_cloud: {error}') from None
 
 
+def require_final_cloud(bag):
+    """final_cloud of ``bag`` for the tools that need one: BagError naming ``bag`` when it is not a bag directory,
+    cannot be read or holds no contact_cloud message."""
+    if not (Path(bag) / 'metadata.yaml').is_file():
+        raise BagError(f'not a bag directory: {bag}')
+    cloud = final_cloud(bag)
+    if cloud is None:
+        raise BagError(f'bag {bag} holds no contact_cloud message')
+    return cloud
+
+
 # The summary keys that place the true object: a run's scene, for metrics, reports and the grasp lift test.
 SCENE_KEYS = ('object', 'object_mesh', 'object_scale', 'object_pose')
 

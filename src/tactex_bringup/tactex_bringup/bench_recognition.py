@@ -151,11 +151,11 @@ def bench_poisson_synthetic(counts=(100, 200, 300, 600, 1000), seed=0):
 
 def load_exploration(bag):
     """(label, points, outward normals, stamps, ground-truth world mesh, summary) of a benchmark bag."""
-    from tactex_bringup.bag_io import read_summary
-    from tactex_bringup.cli_recog import bag_label, last_cloud
+    from tactex_bringup.bag_io import read_summary, require_final_cloud
+    from tactex_bringup.cli_recog import bag_label
     from tactex_sim.objects import resolve_object
     summary = read_summary(bag, ('object_mesh',))
-    points, normals, stamps = last_cloud(bag)
+    points, normals, stamps, _ = require_final_cloud(bag)
     truth = resolve_object(summary['object_mesh']).world_mesh()  # benchmark bags are explored unscaled
     return bag_label(bag), points, normals, stamps, truth, summary
 

@@ -59,20 +59,6 @@ def register(subparsers):
 
 
 # ---- shared -------------------------------------------------------------------------------------------------
-def final_point_set(bag):
-    """(points, normals) of the last contact_cloud message of ``bag``; InputError when there is none, BagError
-    naming it when it cannot be read."""
-    from tactex_bringup.bag_io import final_cloud
-
-    path = Path(bag)
-    if not (path / 'metadata.yaml').is_file():
-        raise InputError(f'not a bag directory: {bag}')
-    cloud = final_cloud(path)
-    if cloud is None:
-        raise InputError(f'bag {bag} holds no contact_cloud message')
-    return cloud[0], cloud[1]
-
-
 def _affordance_records(response):
     from tactex_common.conversions import xyz
     from tactex_grasp.grasp_msgs import affordance_dict
@@ -158,7 +144,8 @@ def grasps_command(args, console):
             arguments.require_output_file(args.json, '--json')
         if args.report:
             arguments.require_output_directory(args.report, '--report')
-        points, normals = final_point_set(args.bag)
+        from tactex_bringup.bag_io import require_final_cloud
+        points, normals, _, _ = require_final_cloud(args.bag)
     except ValueError as error:  # an unusable bag (InputError, BagError) or output path
         _error(f'tactex grasps: {error}')
         return EXIT_USAGE
@@ -214,7 +201,7 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
     Returns the JSON-ready result: trials, top1_success_rate, top3_success_rate (a trial succeeds within the
     top 3 when one of the three best lifts), and per-trial outcomes.
     """
-    from tactex_bringup.bag_io import SCENE_KEYS, read_summary
+    from tactex_bringup.bag_io import SCENE_KEYS, read_summary, require_final_cloud
     from tactex_bringup.evaluation import scene_from_summary
     from tactex_grasp.affordances import plan_grasps
     from tactex_grasp.execution import TrialConfig, run_trial
@@ -223,7 +210,7 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
     from tactex_sim.hand_description import default_urdf_path
 
     summary = read_summary(bag, SCENE_KEYS)
-    points, normals = final_point_set(bag)
+    points, normals, _, _ = require_final_cloud(bag)
     error = validate_points(points, normals, DEFAULT_MIN_POINTS, DEFAULT_MAX_POINTS)
     if error:
         raise InputError(f'bag {bag}: {error}')

@@ -11,21 +11,9 @@ import sys
 import numpy as np
 
 from tactex_bringup import arguments
-from tactex_bringup.bag_io import BagError, final_cloud, read_summary
+from tactex_bringup.bag_io import BagError, read_summary, require_final_cloud
 
 EXIT_OK, EXIT_USAGE = 0, 2
-
-
-def last_cloud(bag):
-    """(points N×3, outward normals N×3, stamps N) of the last ``*/contact_cloud`` message of ``bag``; BagError
-    naming it when it is missing, unreadable or has none."""
-    if not Path(bag).is_dir():
-        raise BagError(f'bag not found: {bag}')
-    cloud = final_cloud(bag)
-    if cloud is None:
-        raise BagError(f'bag {bag} has no contact_cloud message')
-    points, normals, stamps, _ = cloud
-    return points, normals, stamps
 
 
 def bag_label(bag):
@@ -70,7 +58,7 @@ def _fail(message):
 def _model(bag):
     from tactex_recog.recognition import tactile_model
 
-    points, normals, _ = last_cloud(bag)
+    points, normals, _, _ = require_final_cloud(bag)
     try:
         return tactile_model(points, normals), points, normals
     except ValueError as error:

@@ -1,6 +1,7 @@
 """Bag writing and reading without a ROS graph: std and tactex types, both readers, stored definitions."""
 
 from collections import Counter
+import re
 
 import numpy as np
 import pytest
@@ -10,7 +11,8 @@ from rclpy.serialization import serialize_message
 from std_msgs.msg import Header
 
 from tactex_bringup.bag_io import (BagError, BagWriter, build_typestore, final_cloud, last_message, one_line,
-                                   read_messages_mcap, read_messages_rosbags, topic_counts, topic_selected)
+                                   read_messages_mcap, read_messages_rosbags, require_final_cloud, topic_counts,
+                                   topic_selected)
 from tactex_common.conversions import cloud_to_msg
 
 STRING = 'std_msgs/msg/String'
@@ -78,6 +80,16 @@ def test_the_final_cloud_is_the_last_contact_cloud_and_none_without_one(bag, tmp
     points, normals, stamps, sensor_ids = final_cloud(path)
     np.testing.assert_array_equal(points, np.arange(9.0).reshape(3, 3))
     assert normals[:, 2].tolist() == [1.0] * 3 and stamps.tolist() == [0.5] * 3 and sensor_ids.tolist() == [0, 1, 2]
+
+
+def test_the_tools_cloud_refuses_what_is_no_bag_or_holds_no_cloud_naming_it(bag, tmp_path, typestore):
+    for path, message in ((tmp_path / 'missing', f'not a bag directory: {tmp_path / "missing"}'),
+                          (tmp_path, f'not a bag directory: {tmp_path}'),
+                          (bag, f'bag {bag} holds no contact_cloud message')):
+        with pytest.raises(BagError, match=f'^{re.escape(message)}$'):
+            require_final_cloud(path)
+    clouds = write_clouds(tmp_path / 'clouds', typestore)
+    np.testing.assert_array_equal(require_final_cloud(clouds)[0], final_cloud(clouds)[0])
 
 
 def overwrite(bag, start=0.1, stop=0.5):

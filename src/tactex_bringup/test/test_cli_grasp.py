@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from tactex_bringup import cli_grasp
+from tactex_bringup import bag_io, cli_grasp
 
 
 def _parse(argv):
@@ -62,9 +62,8 @@ def test_perturbations_start_at_the_explored_pose_and_stay_small():
 
 
 def test_grasp_test_names_a_bag_whose_point_set_is_too_small(tmp_path, capsys, monkeypatch):
-    from tactex_bringup import bag_io
     monkeypatch.setattr(bag_io, 'read_summary', lambda bag, keys: {})
-    monkeypatch.setattr(cli_grasp, 'final_point_set', lambda bag: (np.zeros((0, 3)), np.zeros((0, 3))))
+    monkeypatch.setattr(bag_io, 'require_final_cloud', lambda bag: (np.zeros((0, 3)), np.zeros((0, 3)), None, None))
     assert cli_grasp.grasp_test_command(_parse(['grasp-test', str(tmp_path)]), Console(file=None, width=200)) == 2
     error = capsys.readouterr().err
     assert str(tmp_path) in error and 'holds 0 points; at least 10 are needed' in error
@@ -91,7 +90,7 @@ def test_output_paths_are_checked_before_the_bag_is_read(tmp_path, capsys):
 
 
 def test_grasps_makes_the_missing_directories_of_its_json(tmp_path, monkeypatch):
-    monkeypatch.setattr(cli_grasp, 'final_point_set', lambda bag: (np.zeros((20, 3)), np.zeros((20, 3))))
+    monkeypatch.setattr(bag_io, 'require_final_cloud', lambda bag: (np.zeros((20, 3)), np.zeros((20, 3)), None, None))
     monkeypatch.setattr(cli_grasp, 'request_affordances',
                         lambda *args: SimpleNamespace(success=True, message='none found', affordances=[]))
     target = tmp_path / 'new' / 'deeper' / 'g.json'
@@ -108,7 +107,7 @@ def test_grasps_makes_the_missing_directories_of_its_json(tmp_path, monkeypatch)
 def test_grasp_test_names_a_malformed_scene_in_the_summary(tmp_path, capsys, monkeypatch, pose, named):
     sphere = np.random.default_rng(0).normal(size=(200, 3))
     sphere /= np.linalg.norm(sphere, axis=1, keepdims=True)
-    monkeypatch.setattr(cli_grasp, 'final_point_set', lambda bag: (0.04 * sphere, sphere))
+    monkeypatch.setattr(bag_io, 'require_final_cloud', lambda bag: (0.04 * sphere, sphere, None, None))
     (tmp_path / 'summary.json').write_text(json.dumps({'object': 'sphere', 'object_mesh': 'sphere.obj',
                                                        'object_scale': 1.0, 'object_pose': pose}))
     assert cli_grasp.grasp_test_command(_parse(['grasp-test', str(tmp_path)]), Console(file=None, width=200)) == 2

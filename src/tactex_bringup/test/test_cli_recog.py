@@ -11,8 +11,8 @@ import pytest
 import trimesh
 from rich.console import Console
 
-from tactex_bringup.bag_io import BagWriter, build_typestore
-from tactex_bringup.cli_recog import last_cloud, register
+from tactex_bringup.bag_io import BagWriter, build_typestore, require_final_cloud
+from tactex_bringup.cli_recog import register
 from tactex_common.conversions import CLOUD_DTYPE
 
 CLOUD = 'sensor_msgs/msg/PointCloud2'
@@ -64,8 +64,8 @@ def _run(argv):
     return code, console.export_text(), errors.getvalue()
 
 
-def test_last_cloud_is_the_final_point_set_with_outward_normals(bags):
-    points, normals, _ = last_cloud(bags[('sphere', 1)])
+def test_the_final_point_set_has_outward_normals(bags):
+    points, normals, _, _ = require_final_cloud(bags[('sphere', 1)])
     assert len(points) == 300
     assert np.all(np.sum(points * normals, axis=1) > 0)
 
