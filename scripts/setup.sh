@@ -37,7 +37,8 @@ if [ ${#missing[@]} -gt 0 ]; then
     || { "${apt[@]}" update -q >/dev/null && "${apt[@]}" install -y -q "${missing[@]}" >/dev/null; }
 fi
 
-# 2. venv with the pinned wheels, on Python 3.11 (the ROS wheels are cp311 only).
+# 2. venv with the pinned wheels, on Python 3.11 (the ROS wheels are cp311 only); constraints.txt pins their
+# dependencies too (scripts/freeze_constraints.py).
 is_python311() { "$1" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' 2>/dev/null; }
 if [ -x "$venv/bin/python" ] && ! is_python311 "$venv/bin/python"; then
   echo "setup: $venv is not Python 3.11; recreating it"
@@ -48,11 +49,11 @@ if [ ! -x "$venv/bin/python" ]; then
   echo "setup: creating $venv"
   "$python_bin" -m venv "$venv"
 fi
-req_hash=$(hash_of requirements.txt)
+req_hash=$(hash_of requirements.txt constraints.txt)
 if ! stamp_ok requirements "$req_hash"; then
   echo "setup: installing pinned requirements"
-  "$venv/bin/python" -m pip install -q --upgrade pip
-  "$venv/bin/python" -m pip install -q -r requirements.txt
+  "$venv/bin/python" -m pip install -q --upgrade pip -c constraints.txt
+  "$venv/bin/python" -m pip install -q -r requirements.txt -c constraints.txt
   stamp_set requirements "$req_hash"
   rm -f "$stamps/cmake-fix"
 fi
