@@ -123,7 +123,11 @@ def _wait_until_exploring(domain_id, timeout):
         rclpy.try_shutdown(context=context)
 
 
-def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path, processes_of_session, monkeypatch):
+@pytest.mark.parametrize('stop, code', [
+    (lambda cli: os.killpg(cli.pid, signal.SIGINT), 130),  # what a terminal's Ctrl-C does: the whole foreground group
+    (lambda cli: cli.send_signal(signal.SIGTERM), 143),    # a supervisor stopping the CLI alone
+], ids=['ctrl-c', 'sigterm'])
+def test_a_stop_signal_stops_every_process_and_finalises_the_bag(tmp_path, processes_of_session, monkeypatch, stop, code):
     from tactex_common.domains import DomainLease
     lease = DomainLease()  # a free domain for the run, so this test can watch it
     domain_id = lease.domain_id
@@ -136,16 +140,17 @@ def test_ctrl_c_stops_every_process_and_finalises_the_bag(tmp_path, processes_of
                            env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     exploring = _wait_until_exploring(domain_id, timeout=90.0)
     time.sleep(1.0)  # let the exploration run
-    os.killpg(cli.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole foreground group
+    stop(cli)
     _, stderr = cli.communicate(timeout=60)
     assert exploring, f'the exploration never started: {stderr}'
-    assert cli.returncode == 130, stderr
+    assert cli.returncode == code, stderr
     time.sleep(0.5)
     assert processes_of_session(cli.pid) == []
     messages = list(read_messages_rosbags(bag))
     assert len(messages) == len(list(read_messages_mcap(bag))) > 0
     # Interrupted while exploring, not while starting up: the bag holds the loop's steps.
     assert any(topic == '/tactex/rcp_targets' for topic, _, _, _ in messages)
+    assert (bag / 'logs' / 'field.log').is_file()  # the run was closed: its logs are kept in the bag
 
 
 @pytest.mark.slow

@@ -230,6 +230,23 @@ def main(argv=None):
     # Ctrl-C stops the graph and finalises the bag, also when started from a shell that ignores SIGINT in
     # background jobs (CI runners do): Python leaves an inherited SIG_IGN in place otherwise.
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    # SIGTERM (a supervisor's or CI's stop) goes Ctrl-C's way, held as SIGINT is while rclpy runs callbacks:
+    # the graph stops and the bag is finalised, where the default action would end this process at once.
+    terminated = []
+
+    def on_sigterm(signum, _frame):
+        terminated.append(signum)
+        signal.raise_signal(signal.SIGINT)
+
+    previous_sigterm = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        return _run_command(args, terminated)
+    finally:
+        signal.signal(signal.SIGTERM, previous_sigterm)
+
+
+def _run_command(args, terminated):
+    """Run the parsed command; its errors are one line on stderr and an exit status."""
     console = Console(stderr=False)
     from tactex_bringup.orchestrator import GraphError
     from tactex_sim.objects import ObjectError
@@ -249,9 +266,10 @@ def main(argv=None):
         print(f'tactex: error: {error}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:  # only explore runs a graph and records a bag
-        print('tactex: interrupted' + ('; the graph was stopped and the bag finalised' if args.command == 'explore'
-                                       else ''), file=sys.stderr)
-        return 130
+        print(f"tactex: {'terminated' if terminated else 'interrupted'}"
+              + ('; the graph was stopped and the bag finalised' if args.command == 'explore' else ''),
+              file=sys.stderr)
+        return 128 + (signal.SIGTERM if terminated else signal.SIGINT)
 
 
 if __name__ == '__main__':

@@ -69,6 +69,4 @@ def replay_command(args, console):
                    log=console.print)
     except (ReplayError, BagError) as error:
         return _fail(error)
-    except KeyboardInterrupt:
-        return 130
     return 0

@@ -11,6 +11,7 @@ import json
 import math
 import numbers
 import os
+import re
 from pathlib import Path
 import shutil
 import signal
@@ -229,21 +230,33 @@ class _Monitor:
         return wanted <= {name for name, _ in subscriptions}
 
 
-def check_parameter_sections(path):
-    """Raise ValueError naming a section of the parameter file ``path`` that no node of the graph reads: its
-    parameters would be dropped without a word (each node refuses the names it does not declare itself).
+def check_parameter_sections(path, namespace):
+    """Raise ValueError naming a section of the parameter file ``path`` that no node of the graph (in
+    ``namespace``) reads: its parameters would be dropped without a word (each node refuses the names it does
+    not declare itself).
 
-    A section is keyed by a node's name, with or without a namespace (``/**/field``, ``/tactex/field``,
-    ``field``), or ``/**`` for every node; a file YAML cannot parse is left to rcl, whose message names the line.
+    A section applies as rcl matches it against a node's full name: ``/**/field`` or ``/tactex/field`` (a key
+    without its leading slash, ``field``, is ``/field``), ``*`` standing for one name and ``**`` for any number,
+    ``/**`` for every node. A file that is not UTF-8 is refused naming it; one YAML cannot parse is left to rcl,
+    whose message names the line.
     """
     try:
-        sections = yaml.safe_load(Path(path).read_text())
+        sections = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
+    except UnicodeDecodeError as error:
+        raise ValueError(f'{path}: not a UTF-8 text file ({error.reason} at byte {error.start})') from None
     except yaml.YAMLError:
         return
-    known = {'orchestrator', *dict(NODES)}
+    names = [f"{namespace.rstrip('/')}/{name}" for name in ('orchestrator', *dict(NODES))]
     for key in sections if isinstance(sections, dict) else ():
-        if str(key) != '/**' and str(key).rsplit('/', 1)[-1] not in known:
-            raise ValueError(f"{path}: section '{key}' names no node of the graph ({', '.join(sorted(known))})")
+        if not any(_section_pattern(key).fullmatch(name) for name in names):
+            raise ValueError(f"{path}: section '{key}' names no node of the graph ({', '.join(names)})")
+
+
+def _section_pattern(key):
+    """The full node names a parameter-file section applies to, as rcl matches them (a regular expression)."""
+    tokens = [token for token in str(key).split('/') if token]
+    return re.compile(''.join('(?:/[^/]+)*' if token == '**' else '/[^/]+' if token == '*' else '/' + re.escape(token)
+                              for token in tokens))
 
 
 class Run:
@@ -258,7 +271,7 @@ class Run:
         params_file = Path(options.params_file) if options.params_file else default_params_file()
         if not params_file.is_file():
             raise FileNotFoundError(f'parameter file not found: {params_file}')
-        check_parameter_sections(params_file)
+        check_parameter_sections(params_file, options.namespace)
         self.params_file = params_file
         self.processes = []
         self.lease = None
@@ -402,14 +415,26 @@ class Run:
         while time.monotonic() < settled:
             self.spin(0.05)
         recorder = [p for p in self.processes if p.name == 'recorder']
+        with sigint_held():  # a Ctrl-C meanwhile comes when the bag is final, the recorder still close()'s
+            code = stop_all(recorder, grace=30.0).get('recorder')
         self.processes = [p for p in self.processes if p.name != 'recorder']
-        code = stop_all(recorder, grace=30.0).get('recorder')
         if code not in (0, None):
             raise GraphError(f'the recorder exited with code {code} while finalising the bag:\n'
                              f'{recorder[0].tail()}')
 
     def close(self):
-        """Stop every process (the recorder finalises its bag), release the domain, keep the logs in the bag."""
+        """Stop every process (the recorder finalises its bag), release the domain, keep the logs in the bag.
+
+        A Ctrl-C or SIGTERM meanwhile is held until all of it is done: an interrupted close would leave the
+        recorder writing while the logs are copied, and the run's resources taken.
+        """
+        with sigint_held():
+            try:
+                self._release()
+            finally:
+                shutil.rmtree(self.workdir, ignore_errors=True)
+
+    def _release(self):
         # The graph first, then the recorder, which may need a while under load to write the bag's summary.
         codes = stop_all([p for p in self.processes if p.name != 'recorder'], grace=3.0)
         codes.update(stop_all([p for p in self.processes if p.name == 'recorder'], grace=30.0))
@@ -430,10 +455,9 @@ class Run:
             else:
                 os.environ[key] = value
         self._saved_environment = {}
+        self.exit_codes = codes
         if self.bag_path.is_dir():
             shutil.copytree(self.workdir, self.bag_path / 'logs', dirs_exist_ok=True)
-        shutil.rmtree(self.workdir, ignore_errors=True)
-        self.exit_codes = codes
 
 
 def summarize(run, result, wall_time, node_cpu):
@@ -491,6 +515,8 @@ def run_exploration(options, progress=None, hold=None):
             except BaseException as error:  # the exploration's summary is written first, then it is raised
                 hold_error = error
             held = time.monotonic() - hold_began
+    if hold_error is not None and not (run.bag_path / 'metadata.yaml').is_file():
+        raise hold_error  # the recorder did not finish the bag (stop_recording's GraphError): nothing to add to it
     recorder_code = run.exit_codes.get('recorder')  # a held run's recorder was stopped and checked before
     if recorder_code not in (0, None):
         raise GraphError(f'the recorder exited with code {recorder_code} while finalising the bag {run.bag_path} '

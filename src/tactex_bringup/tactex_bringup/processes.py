@@ -2,7 +2,8 @@
 
 Every node runs in its own process, started as ``python -m <module> --ros-args ...`` with the run's
 environment. Children ask the kernel to SIGTERM them when the orchestrator dies (PR_SET_PDEATHSIG), so no
-process of the graph outlives the CLI even when the CLI is killed.
+process of the graph outlives the CLI even when the CLI is killed (the recorder only as long as it takes to
+finalise its bag).
 """
 
 import contextlib
@@ -17,10 +18,12 @@ import time
 import psutil
 
 _PR_SET_PDEATHSIG = 1
+# Loaded here, not in the child: between fork and exec (the orchestrator has threads by then) only the call is safe.
+_LIBC = ctypes.CDLL('libc.so.6', use_errno=True)
 
 
 def _die_with_parent():
-    ctypes.CDLL('libc.so.6', use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 @contextlib.contextmanager

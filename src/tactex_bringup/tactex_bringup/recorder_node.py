@@ -171,8 +171,14 @@ class Recorder(Node):
     def _take_received(self):
         """(reception time [ns], topic, raw message, whether it is recorded) of everything the subscriptions
         hold, in the order of reception."""
-        sources = [(topic, subscription, True) for topic, subscription in self._subscriptions_by_topic.items()]
-        if self._clock_timing is not None:
+        sources = [(topic, subscription, True) for topic, subscription in self._subscriptions_by_topic.items()
+                   if topic != CLOCK_TOPIC]
+        # /clock is taken last: a message that arrives while the others are taken then finds the /clock of its
+        # step (the sim publishes it first) among the taken ones, instead of being stamped with the step before.
+        clock = self._subscriptions_by_topic.get(CLOCK_TOPIC)
+        if clock is not None:
+            sources.append((CLOCK_TOPIC, clock, True))
+        elif self._clock_timing is not None:
             sources.append((CLOCK_TOPIC, self._clock_timing, False))
         received = []
         for topic, subscription, record in sources:

@@ -1,28 +1,45 @@
 """The ``tactex`` entry point: what Ctrl-C says, and the README's synopsis of every sub-command."""
 
 import argparse
+import os
 from pathlib import Path
 import re
+import signal
+import time
 
 import pytest
 
-from tactex_bringup import cli
+from tactex_bringup import cli, replay
 
 README = Path(__file__).resolve().parents[3] / 'README.md'
 
 
-def _interrupted(*args):
+def _interrupted(*args, **kwargs):
     raise KeyboardInterrupt
 
 
-@pytest.mark.parametrize('argv, handler, message', [
-    (['explore'], '_explore', 'tactex: interrupted; the graph was stopped and the bag finalised'),
-    (['bench', 'rtf'], '_bench_real_time', 'tactex: interrupted'),  # no graph of its own to speak of
+@pytest.mark.parametrize('argv, module, function, message', [
+    (['explore'], cli, '_explore', 'tactex: interrupted; the graph was stopped and the bag finalised'),
+    (['bench', 'rtf'], cli, '_bench_real_time', 'tactex: interrupted'),  # no graph of its own to speak of
+    (['replay', 'some/bag'], replay, 'replay_bag', 'tactex: interrupted'),
 ])
-def test_ctrl_c_says_what_was_stopped_and_exits_130(monkeypatch, capsys, argv, handler, message):
-    monkeypatch.setattr(cli, handler, _interrupted)
+def test_ctrl_c_says_what_was_stopped_and_exits_130(monkeypatch, capsys, argv, module, function, message):
+    monkeypatch.setattr(module, function, _interrupted)
     assert cli.main(argv) == 130
     assert capsys.readouterr().err.splitlines() == [message]
+
+
+def test_sigterm_goes_ctrl_c_s_way_and_exits_143(monkeypatch, capsys):
+    def terminated_meanwhile(*args):
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5.0)  # the KeyboardInterrupt ends it
+        raise AssertionError('SIGTERM did not interrupt the command')
+
+    monkeypatch.setattr(cli, '_explore', terminated_meanwhile)
+    previous = signal.getsignal(signal.SIGTERM)
+    assert cli.main(['explore']) == 143
+    assert capsys.readouterr().err.splitlines() == ['tactex: terminated; the graph was stopped and the bag finalised']
+    assert signal.getsignal(signal.SIGTERM) is previous
 
 
 def _parsers(parser, words=()):

@@ -5,6 +5,7 @@ import subprocess
 import sys
 import time
 from collections import Counter
+from types import SimpleNamespace
 
 import pytest
 from builtin_interfaces.msg import Time
@@ -15,7 +16,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from tactex_bringup.bag_io import read_messages_mcap, read_messages_rosbags, topic_counts
-from tactex_bringup.recorder_node import _clock_ns
+from tactex_bringup.recorder_node import _clock_ns, Recorder
 from tactex_common.domains import DomainLease, ros_environment
 from tactex_interfaces.msg import TactileContactArray
 
@@ -105,6 +106,51 @@ def test_clock_time_is_read_from_the_serialised_message():
 
 
 @pytest.mark.timeout(60)
+class _Queue:
+    """A subscription handle of raw messages (data, {'received_timestamp'}); ``on_take`` runs at the first take."""
+
+    def __init__(self, messages, on_take=None):
+        self.messages, self.on_take = messages, on_take
+        self.handle, self.msg_type = self, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def take_message(self, msg_type, raw):
+        if self.on_take is not None:
+            self.on_take, on_take = None, self.on_take
+            on_take()
+        return self.messages.pop(0) if self.messages else None
+
+
+@pytest.mark.parametrize('prefixes', [f'[{NS}]', "['/']"], ids=['clock-not-recorded', 'clock-recorded'])
+def test_a_message_that_arrives_while_others_are_taken_gets_the_clock_of_its_step(prefixes):
+    """The sim publishes /clock of step 2, then its data; both arrive while the recorder takes another topic."""
+    clock = [(serialize_message(Clock(clock=Time(sec=1))), {'received_timestamp': 10})]
+    late_data = []
+    clock_queue = _Queue(clock)
+
+    def arrive():  # while the first topic is taken: step 2's /clock, then its message
+        clock_queue.messages.append((serialize_message(Clock(clock=Time(sec=2))), {'received_timestamp': 30}))
+        late_data.append((b'step 2', {'received_timestamp': 40}))
+
+    recorded = prefixes == "['/']"
+    topics = {'/clock': clock_queue} if recorded else {}  # first, as discovery sorts the topics
+    topics |= {f'{NS}/a': _Queue([(b'step 1', {'received_timestamp': 20})], on_take=arrive),
+               f'{NS}/b': _Queue(late_data)}
+    written = []
+    recorder = SimpleNamespace(_subscriptions_by_topic=topics, _clock_timing=None if recorded else clock_queue,
+                               _sim_time=True, _sim_time_ns=0, _mirror=None,
+                               _bag=SimpleNamespace(write=lambda topic, ns, raw: written.append((topic, ns, raw))))
+    recorder._take_received = lambda: Recorder._take_received(recorder)
+    Recorder._write_received(recorder)
+    stamps = {raw: ns for topic, ns, raw in written if topic != '/clock'}
+    assert stamps == {b'step 1': 1_000_000_000, b'step 2': 2_000_000_000}
+
+
 @pytest.mark.parametrize('prefixes', [f'[{NS}]', "['/']"], ids=['clock-not-recorded', 'clock-recorded'])
 def test_recorder_stamps_with_sim_time(node, tmp_path, prefixes):
     bag = tmp_path / 'bag'

@@ -31,26 +31,27 @@ def run_node(node_class, args=None):
     time from 4 s to 1 s and the VMC and tactile nodes' by half: CPU left to the lockstep chain on 2 cores.
     """
     stop_requested = []
+    for signum in (signal.SIGINT, signal.SIGTERM):  # before anything can take long: a stop during start-up too
+        signal.signal(signum, lambda received, _frame: stop_requested.append(received))
     try:
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except RCLError as error:  # e.g. a malformed --params-file
         print(f'{node_class.__name__}: {error}', file=sys.stderr)
         sys.exit(2)
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda received, _frame: stop_requested.append(received))
     node = None
     try:
-        node = node_class()
-        refuse_undeclared_overrides(node)
+        try:
+            node = node_class()
+            refuse_undeclared_overrides(node)
+        except (ValueError, FileNotFoundError) as error:  # only a start-up error; one while running is a bug
+            print(f'{node_class.__name__}: {error}', file=sys.stderr)
+            sys.exit(2)
         executor = EventsExecutor()
         executor.add_node(node)
         while not stop_requested and rclpy.ok():
             executor.spin_once(timeout_sec=_STOP_POLL_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (ValueError, FileNotFoundError) as error:
-        print(f'{node_class.__name__}: {error}', file=sys.stderr)
-        sys.exit(2)
     finally:
         if node is not None:
             node.destroy_node()

@@ -1,0 +1,43 @@
+"""A parameter file's sections are checked against the graph's node names the way rcl applies them."""
+
+import re
+
+import pytest
+
+from tactex_bringup.orchestrator import check_parameter_sections, default_params_file
+
+
+def _file(tmp_path, key):
+    path = tmp_path / 'params.yaml'
+    path.write_text(f'"{key}":\n  ros__parameters:\n    some_value: 1\n')
+    return path
+
+
+def test_the_default_file_applies_in_any_namespace():
+    for namespace in ('/tactex', '/robot/left', '/'):
+        check_parameter_sections(default_params_file(), namespace)
+
+
+@pytest.mark.parametrize('key', ['/**', '/**/field', '/*/field', '/robot/field', 'robot/field', '/robot/*', '/*/*',
+                                 '/robot/orchestrator'])
+def test_a_section_rcl_applies_to_a_node_of_the_graph_passes(tmp_path, key):
+    check_parameter_sections(_file(tmp_path, key), '/robot')
+
+
+@pytest.mark.parametrize('key', [
+    'field',           # rcl reads it as /field: not the node /robot/field
+    '/tactex/vmc',     # another namespace
+    '/*',              # one name: only nodes at the root
+    '/**/fields',      # a typo
+    '/robot/field/x',
+])
+def test_a_section_no_node_of_the_graph_reads_is_refused_naming_it(tmp_path, key):
+    with pytest.raises(ValueError, match=re.escape(f"section '{key}' names no node of the graph (") + '.*/robot/field'):
+        check_parameter_sections(_file(tmp_path, key), '/robot')
+
+
+def test_a_file_that_is_not_text_is_refused_naming_it(tmp_path):
+    path = tmp_path / 'params.yaml'
+    path.write_bytes(b'/**:\n  ros__parameters:\n    \xff\xfe: 1\n')
+    with pytest.raises(ValueError, match=f'^{path}: not a UTF-8 text file'):
+        check_parameter_sections(path, '/tactex')
