@@ -1,10 +1,13 @@
-"""A parameter file's sections are checked against the graph's node names the way rcl applies them."""
+"""The orchestrator without a graph: parameter-file sections (checked against the graph's node names the way rcl
+applies them) and what a held run raises."""
 
 import re
+from types import SimpleNamespace
 
 import pytest
 
-from tactex_bringup.orchestrator import check_parameter_sections, default_params_file
+from tactex_bringup import orchestrator
+from tactex_bringup.orchestrator import check_parameter_sections, default_params_file, GraphError
 
 
 def _file(tmp_path, key):
@@ -41,3 +44,29 @@ def test_a_file_that_is_not_text_is_refused_naming_it(tmp_path):
     path.write_bytes(b'/**:\n  ros__parameters:\n    \xff\xfe: 1\n')
     with pytest.raises(ValueError, match=f'^{path}: not a UTF-8 text file'):
         check_parameter_sections(path, '/tactex')
+
+
+def test_a_held_run_whose_recorder_failed_raises_that_not_the_missing_bag(monkeypatch, tmp_path):
+    class RecorderFails:
+        def __init__(self, options):
+            self.bag_path, self.exit_codes = tmp_path / 'bag', {}
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def start(self):
+            self.bag_path.mkdir()  # the recorder made the directory, then failed before metadata.yaml
+
+        def explore(self, progress):
+            return None, 1.0, {}
+
+        def stop_recording(self):
+            raise GraphError('the recorder exited with code -9 while finalising the bag')
+
+    monkeypatch.setattr(orchestrator, 'Run', RecorderFails)
+    monkeypatch.setattr(orchestrator, 'summarize', lambda *args: {})
+    with pytest.raises(GraphError, match='code -9'):
+        orchestrator.run_exploration(SimpleNamespace(summary=None), hold=lambda run, summary: None)
