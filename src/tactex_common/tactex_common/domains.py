@@ -4,6 +4,7 @@ Every graph run, grasp query and node test takes a lease, so concurrent runs and
 never see each other's topics.
 """
 
+import contextlib
 import fcntl
 import numbers
 import os
@@ -36,11 +37,15 @@ class DomainLease:
 
     def __init__(self, first=11, last=MAX_DOMAIN_ID, lock_dir=None):
         self._dir = Path(lock_dir or Path(tempfile.gettempdir()) / 'tactex-domains')
-        self._dir.mkdir(parents=True, exist_ok=True)
+        if not self._dir.is_dir():
+            self._dir.mkdir(parents=True, exist_ok=True)
+            with contextlib.suppress(PermissionError):  # another user made it meanwhile
+                self._dir.chmod(0o1777)  # shared by every user's runs, as /tmp is
         self._file = None
         self.domain_id = None
         for domain_id in range(first, last + 1):
-            handle = open(self._dir / f'{domain_id}.lock', 'w')
+            # Read-only is enough for flock, and opens another user's lock file too.
+            handle = os.fdopen(os.open(self._dir / f'{domain_id}.lock', os.O_RDONLY | os.O_CREAT, 0o644))
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:

@@ -1,7 +1,11 @@
 """DomainLease: concurrent holders never share a ROS domain."""
 
+import os
+from pathlib import Path
+import shutil
 import subprocess
 import sys
+import tempfile
 
 import pytest
 
@@ -37,6 +41,30 @@ def test_a_lease_held_by_another_process_is_skipped_and_a_full_range_is_an_error
         holder.kill()
         holder.wait()
     assert DomainLease(first=30, last=30, lock_dir=tmp_path).domain_id == 30  # the holder's exit freed it
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or shutil.which('setpriv') is None, reason='needs root to act as another user')
+def test_another_user_s_leases_are_skipped_and_the_shared_directory_is_usable():
+    with tempfile.TemporaryDirectory() as parent:  # pytest's tmp_path is not open to other users
+        Path(parent).chmod(0o755)
+        _lease_as_root_then_as_nobody(Path(parent) / 'locks')
+
+
+def _as_nobody(code):
+    return subprocess.run(['setpriv', '--reuid=nobody', '--regid=nogroup', '--clear-groups', sys.executable, '-c',
+                           'import sys; sys.path[:0] = sys.argv[1:]\n' + code, *sys.path],
+                          capture_output=True, text=True, timeout=60)
+
+
+def _lease_as_root_then_as_nobody(lock_dir):
+    if _as_nobody('import tactex_common.domains').returncode != 0:
+        pytest.skip('this checkout or its venv is not readable by the user nobody')
+    held = DomainLease(first=40, last=41, lock_dir=lock_dir)  # root's lock file, mode 0644
+    other_user = _as_nobody('from tactex_common.domains import DomainLease\n'
+                            f'print(DomainLease(first=40, last=41, lock_dir={str(lock_dir)!r}).domain_id)')
+    held.release()
+    assert other_user.returncode == 0, other_user.stderr
+    assert (held.domain_id, other_user.stdout.strip()) == (40, '41')
 
 
 def test_the_environment_of_a_domain_keeps_discovery_on_this_host_and_finds_this_interpreter(monkeypatch):
