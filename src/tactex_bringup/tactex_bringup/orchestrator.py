@@ -117,8 +117,11 @@ class ExploreOptions:
             ('foxglove_port', integer(self.foxglove_port) and 0 <= self.foxglove_port <= 65535,
              'a TCP port, or 0 for none'),
             ('extra', isinstance(self.extra, dict) and all(
-                node in dict(NODES) and isinstance(values, dict) for node, values in self.extra.items()),
-             f'{{node: {{parameter: value}}}} for nodes of {", ".join(name for name, _ in NODES)}'),
+                node in dict(NODES) and isinstance(values, dict)
+                and all(isinstance(name, str) and _parameter_value(value) is not None for name, value in values.items())
+                for node, values in self.extra.items()),
+             f'{{node: {{parameter: value}}}} for nodes of {", ".join(name for name, _ in NODES)}, a value a bool, '
+             'number or string or a list of one of them'),
         )
         for name, valid, expected in checks:
             if not valid:
@@ -127,8 +130,25 @@ class ExploreOptions:
         self.sim_time, self.startup_timeout = float(self.sim_time), float(self.startup_timeout)
         self.size = None if self.size is None else float(self.size)
         self.seed, self.viewpoints, self.foxglove_port = int(self.seed), int(self.viewpoints), int(self.foxglove_port)
+        self.extra = {node: {name: _parameter_value(value) for name, value in values.items()}
+                      for node, values in self.extra.items()}
         if self.domain_id is not None:
             self.domain_id = check_domain_id(self.domain_id)
+
+
+def _parameter_value(value):
+    """``value`` as a plain ROS parameter value (numpy's scalars and arrays made plain), or None if it is none:
+    a bool, an int, a float or a string, or a list of one of them."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        value = value.tolist()
+    if isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, (list, tuple)) and value:
+        items = [_parameter_value(item) for item in value]
+        kinds = {type(item) for item in items}
+        if len(kinds) == 1 and kinds <= {bool, int, float, str}:
+            return items
+    return None
 
 
 def repository_root():
@@ -220,14 +240,15 @@ class _Monitor:
         return self.cloud is not None and self.finished_stamp is not None \
             and ns_from_time(self.cloud.header.stamp) >= self.finished_stamp
 
-    def recorder_ready(self, namespace):
-        """True when the recorder (its hidden reader node) subscribes to /clock and every topic of the graph."""
+    def recorder_missing(self, namespace):
+        """The topics of the graph (and /clock) the recorder's hidden reader node does not subscribe to yet;
+        all of them while it is not discovered."""
+        wanted = {'/clock'} | {f'{namespace.rstrip("/")}/{t}' for t in GRAPH_TOPICS}
         try:
             subscriptions = self.node.get_subscriber_names_and_types_by_node(RECORDER_READER, namespace)
         except Exception:  # the recorder is not discovered yet  # noqa: BLE001
-            return False
-        wanted = {'/clock'} | {f'{namespace.rstrip("/")}/{t}' for t in GRAPH_TOPICS}
-        return wanted <= {name for name, _ in subscriptions}
+            return sorted(wanted)
+        return sorted(wanted - {name for name, _ in subscriptions})
 
 
 def check_parameter_sections(path, namespace):
@@ -337,11 +358,17 @@ class Run:
                         '--params-file', str(self.params_file), '--params-file', str(run_params)]
             self.processes.append(NodeProcess(name, module, ros_args, env, self.workdir / f'{name}.log'))
         deadline = time.monotonic() + self.options.startup_timeout
-        while not (self.monitor.client.server_is_ready() and self.monitor.recorder_ready(self.options.namespace)):
-            self.spin(0.1)
+        while True:
+            server_ready = self.monitor.client.server_is_ready()
+            missing = self.monitor.recorder_missing(self.options.namespace)
+            if server_ready and not missing:
+                break
             if time.monotonic() > deadline:
-                raise GraphError(f'the graph was not ready within {self.options.startup_timeout:.0f} s '
-                                 '(Explore server or recorder subscriptions missing)')
+                waiting = [] if server_ready else ["the field's Explore action server"]
+                waiting += [f"the recorder's subscriptions of {', '.join(missing)}"] if missing else []
+                raise GraphError(f'the graph was not ready within {self.options.startup_timeout:.0f} s, still '
+                                 'waiting for ' + ' and '.join(waiting))
+            self.spin(0.1)
 
     def spin(self, timeout):
         """Process ROS callbacks for up to ``timeout`` s; raise GraphError if a node has died."""

@@ -5,6 +5,7 @@ import json
 import socket
 
 import pytest
+import yaml
 
 from tactex_bringup import arguments
 from tactex_bringup.bag_io import SCENE_KEYS, read_summary
@@ -83,6 +84,8 @@ def test_domain_ids_outside_what_a_run_may_use_are_refused():
     ({'viewpoints': 5}, 'viewpoints'), ({'namespace': 'tactex'}, 'namespace'), ({'namespace': '/a b'}, 'namespace'),
     ({'discovery_range': 'localhost'}, 'discovery_range'), ({'foxglove_port': 70000}, 'foxglove_port'),
     ({'extra': {'sim': 1}}, 'extra'), ({'domain_id': 150}, 'ROS_DOMAIN_ID'),
+    ({'extra': {'field': {'max_speed': None}}}, 'extra'), ({'extra': {'vmc': {'gains': [1, 2.5]}}}, 'extra'),
+    ({'extra': {'vmc': {'gains': []}}}, 'extra'), ({'extra': {'sim': {'gravity': {'z': -9.81}}}}, 'extra'),
 ])
 def test_explore_options_refuse_a_bad_value_naming_it_before_any_node_starts(options, named):
     from tactex_bringup.orchestrator import ExploreOptions
@@ -96,11 +99,15 @@ def test_explore_options_take_numbers_of_any_kind_and_keep_plain_ones():
     from tactex_bringup.orchestrator import ExploreOptions
     options = ExploreOptions(object='box', sim_time=np.int64(3), seed=np.int64(2), size=1, domain_id=np.int32(7),
                              viewpoints=np.int8(1), namespace='/', foxglove_port=0,
-                             extra={'recognition': {'max_points': 100}})
+                             extra={'recognition': {'max_points': np.int64(100)},
+                                    'sim': {'object_position': np.array([0.0, 0.0, 0.25]), 'gravity': np.float32(-9.5)}})
     assert (options.sim_time, options.seed, options.size, options.domain_id, options.viewpoints) == (3.0, 2, 1.0, 7, 1)
     assert [type(v) for v in (options.sim_time, options.seed, options.size, options.domain_id)] == \
         [float, int, float, int]
     json.dumps(options.seed)  # the summary's JSON takes it
+    assert options.extra == {'recognition': {'max_points': 100}, 'sim': {'object_position': [0.0, 0.0, 0.25],
+                                                                         'gravity': -9.5}}
+    yaml.safe_dump(options.extra)  # the run's parameter file takes them
     with pytest.raises(ValueError, match='extra'):  # a node the graph does not have
         ExploreOptions(extra={'recogniton': {'max_points': 100}})
 
