@@ -60,7 +60,9 @@ class TrialConfig:
                                               75.0, -75.0, 90.0, -90.0]))
     raise_step: float = 0.002              # grasp points move back against the approach in these steps [m]
     max_raise: float = 0.06                # ... by at most this (the pinch then holds near an edge) [m]
-    raise_support: float = 0.003           # ... while both keep an explored point this close: on their faces [m]
+    raise_support: float = 0.003           # ... and stay this far inside the explored extent of their faces [m]
+    support_radius: float = 0.005          # explored points this close to a grasp point's line back along the
+                                           # approach are its face (more than the 2 mm point spacing) [m]
     path_step: float = 0.01                # the way in is checked for collisions at this spacing [m]
     body_margin: float = 0.005             # hand spheres keep this from explored points: object pose error [m]
     table_margin: float = 0.005            # hand spheres stay this far above the table [m]
@@ -231,19 +233,24 @@ class GraspTrial:
         the opened hand (``PinchModel.body_spheres``) keeps ``body_margin`` from the explored ``points`` and
         ``table_margin`` above the table, at the grasp and at every ``path_step`` back along the hand's approach up
         to ``approach_distance`` (where it starts). The smallest raise wins, then the smaller tilt. A raise stops
-        where an explored point no longer lies within ``raise_support`` of both grasp points: they would have left
-        the faces. Without a clear pose the affordance comes back unchanged.
+        ``raise_support`` short of where either face's explored points end along the line back from its grasp
+        point (``face_reach``): further, the grasp points would leave the faces. Without a clear pose the
+        affordance comes back unchanged.
         """
         cfg = self.config
         a, b = np.asarray(grasp_point_a, float), np.asarray(grasp_point_b, float)
         approach = np.asarray(approach, float)
         axis = (b - a) / np.linalg.norm(b - a)
         centres, radii = pinch.body_spheres(open_width)
-        tree = cKDTree(np.asarray(points, float)) if points is not None and len(points) else None
+        explored = np.asarray(points, float) if points is not None and len(points) else None
+        tree = cKDTree(explored) if explored is not None else None
+        reach = cfg.max_raise if explored is None else min(
+            face_reach(explored, a, -approach, cfg.support_radius),
+            face_reach(explored, b, -approach, cfg.support_radius)) - cfg.raise_support
         backs = np.arange(0.0, cfg.approach_distance + 1e-9, cfg.path_step)
         for lift in np.arange(0.0, cfg.max_raise + 1e-9, cfg.raise_step):
             raised_a, raised_b = a - lift * approach, b - lift * approach
-            if lift > 0 and tree is not None and np.max(tree.query([raised_a, raised_b])[0]) > cfg.raise_support:
+            if lift > 0 and lift > reach:
                 break
             for tilt in sorted(cfg.approach_tilts, key=abs):
                 direction = Rotation.from_rotvec(tilt * axis).apply(approach)
@@ -366,6 +373,16 @@ class GraspTrial:
         client.resetBaseVelocity(self.object, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
         return client.createConstraint(self.object, -1, -1, -1, pybullet.JOINT_FIXED, [0.0, 0.0, 0.0],
                                        [0.0, 0.0, 0.0], position, childFrameOrientation=orientation)
+
+
+def face_reach(points, start, direction, radius):
+    """How far the explored ``points`` (N×3) go from ``start`` along the unit ``direction``: the largest distance
+    along it of a point within ``radius`` of that half-line (0 when none is). Holes in the point set narrower than
+    the half-line's extent do not shorten it, as the distance to the nearest point would."""
+    along = (points - start) @ direction
+    across = np.linalg.norm(points - start - np.outer(along, direction), axis=1)
+    near = (along >= 0.0) & (across <= radius)
+    return float(along[near].max()) if np.any(near) else 0.0
 
 
 def run_trial(urdf_path, pinch, scene, affordance_points, config=TrialConfig(), offset=(0.0, 0.0, 0.0),

@@ -51,20 +51,45 @@ def test_the_object_s_mass_sits_at_its_solid_s_centre(tmp_path):
         trial.close()
 
 
-def test_the_way_in_keeps_the_grasp_points_on_the_explored_faces(pinch):
-    box = resolve_object('box')  # 10 x 7 x 5 cm: the y faces end 5 cm either side of the centre along x
-    centre = np.asarray(box.position)
-    points, _ = trimesh.sample.sample_surface(box.world_mesh(), 20000, seed=0)
-    a, b = centre - [0.0, 0.035, 0.0], centre + [0.0, 0.035, 0.0]
+def _explored_box(spacing=0.002, holes=40, seed=0):
+    """The box's surface as an exploration leaves it: one point per ``spacing`` voxel, and holes of 4 mm."""
+    box = resolve_object('box')  # 10 x 7 x 5 cm
+    points, _ = trimesh.sample.sample_surface(box.world_mesh(), 60000, seed=seed)
+    _, first = np.unique(np.floor(points / spacing), axis=0, return_index=True)
+    points = points[np.sort(first)]
+    rng = np.random.default_rng(seed)
+    centres = points[rng.choice(len(points), holes, replace=False)]
+    keep = np.linalg.norm(points[:, None] - centres[None], axis=2).min(axis=1) > 0.004
+    return box, points[keep]
+
+
+def _clear_pose(pinch, box, a, b, approach, open_width, points):
     config = TrialConfig()
     trial = GraspTrial(default_urdf_path(), box.mesh_path, box.scale, box.position, box.orientation, config)
     try:
-        # Coming in along -x, the first clear pose lies past the faces' end: 54 mm along them, 4 mm beyond it.
-        raised_a, raised_b, _, _ = trial._clear_pose(pinch, a, b, np.array([-1.0, 0.0, 0.0]), 0.09, points)
+        return trial._clear_pose(pinch, a, b, approach, open_width, points), config
     finally:
         trial.close()
-    distances = np.linalg.norm(points[:, None, :] - np.array([raised_a, raised_b])[None], axis=2).min(axis=0)
-    assert np.all(distances <= config.raise_support)
+
+
+def test_the_way_in_keeps_the_grasp_points_on_the_explored_faces(pinch):
+    box, points = _explored_box()
+    centre = np.asarray(box.position)
+    a, b = centre - [0.0, 0.035, 0.0], centre + [0.0, 0.035, 0.0]  # the y faces end 5 cm either side along x
+    # Coming in along -x, the first clear pose lies past the faces' end (54 mm along them, 4 mm beyond).
+    (raised_a, raised_b, _, clear), config = _clear_pose(pinch, box, a, b, np.array([-1.0, 0.0, 0.0]), 0.09, points)
+    assert not clear
+    assert max(raised_a[0], raised_b[0]) - centre[0] <= 0.05 - config.raise_support + 0.001
+
+
+def test_the_way_in_raises_a_grasp_from_above_along_its_faces_across_the_holes_of_the_point_set(pinch):
+    box, points = _explored_box()
+    centre = np.asarray(box.position)
+    a, b = centre - [0.0, 0.035, 0.0], centre + [0.0, 0.035, 0.0]  # mid-height: the palm would sit on the top
+    (raised_a, raised_b, _, clear), config = _clear_pose(pinch, box, a, b, np.array([0.0, 0.0, -1.0]), 0.09, points)
+    assert clear
+    rise = raised_a[2] - a[2]
+    assert 0.0 < rise <= 0.025 - config.raise_support + 0.001 and raised_b[2] == pytest.approx(raised_a[2])
 
 
 def test_a_grasp_wider_than_the_hand_fails_without_simulating_a_lift(pinch):
