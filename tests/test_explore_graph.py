@@ -70,7 +70,7 @@ def test_bag_reads_back_with_rosbags_and_mcap(short_run):
     assert list(rosbags_contacts[-1].sensor) == list(mcap_contacts[-1].sensor) != []
     # the last cloud in the bag is the set the summary scored
     cloud = final_cloud(via_rosbags)
-    assert cloud.width == summary['contacts']
+    assert cloud.width == summary['contacts'] and summary['final_cloud_received'] is True
     # the field's last sources: attractive (positive charge) and, as the hand touched the box, repulsive
     sources = [m for t, _, _, m in via_rosbags if t == '/tactex/field_sources'][-1]
     charges = np.frombuffer(bytes(sources.data), dtype=SOURCES_DTYPE)['charge']

@@ -218,6 +218,10 @@ class _Monitor:
                     minimum=0.1, maximum=600.0),
             declare(self.node, 'goal_answer_timeout', 60.0, 'The run fails when no Explore goal is answered within '
                     'this time [s].', minimum=0.1, maximum=3600.0))
+        self.final_cloud_timeout = declare(
+            self.node, 'final_cloud_timeout', 10.0, 'Wall time [s] to wait after the exploration for the '
+            'contact_cloud the tactile node publishes when it ends; without it the last one received is scored '
+            "(summary 'final_cloud_received': false).", minimum=0.1, maximum=600.0)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.client = ActionClient(self.node, Explore, 'explore')
@@ -430,9 +434,13 @@ class Run:
         result = response.result
         if not result.termination:  # ended before its first step: the field found the goal unusable
             raise GraphError(f'the field refused the Explore goal: {result.message}')
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + self.monitor.final_cloud_timeout
         while not self.monitor.cloud_complete() and time.monotonic() < deadline:
             self.spin(0.05)
+        if not self.monitor.cloud_complete():
+            self.monitor.node.get_logger().warn(
+                f'the final contact_cloud did not arrive within {self.monitor.final_cloud_timeout:g} s; the summary '
+                'scores the last one received, the bag may hold a later one')
         return result, wall, node_cpu
 
     def stop_recording(self, settle=0.5):
@@ -498,7 +506,7 @@ def summarize(run, result, wall_time, node_cpu):
         'sim_time_s': round(float(result.sim_time), 6), 'wall_time_s': round(wall_time, 3),
         'real_time_factor': round(float(result.sim_time) / wall_time, 3) if wall_time > 0 else None,
         'termination': result.termination, 'message': result.message, 'steps': int(result.steps),
-        'contacts': int(len(points)),
+        'contacts': int(len(points)), 'final_cloud_received': bool(run.monitor.cloud_complete()),
         'cpu_ms_per_step': {name: round(1e3 * cpu / max(int(result.steps), 1), 3) for name, cpu in node_cpu.items()},
         'contact_readings': int(result.contact_readings),
         'attractive_sources_left': int(result.attractive_sources_left),
