@@ -184,7 +184,8 @@ def _run_parameters(options, scene, bag_path, estimate, placement):
                 'home_joint_names': list(start), 'home_joint_positions': list(start.values()),
                 'realtime': bool(options.realtime)},
         'tactile': {'urdf_path': urdf, 'seed': int(options.seed)},
-        'field': {},
+        # One viewpoint is the paper: a large reconfiguration goes back to the start, no stall trigger, no narrowing.
+        'field': {} if options.viewpoints > 1 else {'viewpoints': False},
         'vmc': {'urdf_path': urdf, **viewpoint_parameters(center, extents, options.viewpoints, placement)},
         'recorder': {'bag_path': str(bag_path), 'use_sim_time': True, 'foxglove_port': int(options.foxglove_port)},
     }

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -43,3 +45,14 @@ def test_the_object_estimate_is_the_true_box_with_seeded_noise():
     exact = object_estimate(scene, 3, 0.0, 0.0, 0.0)
     np.testing.assert_allclose(exact.center, center)
     np.testing.assert_allclose(exact.size, extents)
+
+
+@pytest.mark.parametrize('count, field', [(1, {'viewpoints': False}), (4, {})])
+def test_one_viewpoint_also_turns_the_field_s_viewpoint_changes_off(count, field):
+    from tactex_bringup.orchestrator import _run_parameters, ExploreOptions
+    from tactex_bringup.placement import StartPlacement
+    scene = resolve_object('box')
+    estimate = object_estimate(scene, 1, 0.0, 0.0, 0.0)
+    params = _run_parameters(ExploreOptions(object='box', viewpoints=count), scene, Path('bag'), estimate,
+                             StartPlacement())
+    assert params['/**/field']['ros__parameters'] == field  # with 4 the parameter file's value stands

@@ -6,7 +6,7 @@ Strategies:
   faces of a periodic triangulation, and cubically arranged attractive charges around every isolated contact
   (the corners in front of the touched surface; off by default, ``isolated_contacts``); and, beyond the paper,
   large reconfigurations that move the hand on to the next viewpoint around the object, also when the
-  exploration stalls (``reconfiguration``),
+  exploration stalls (``viewpoints``),
   a grid that grows where contacts show the object reaches beyond its estimated box (``grid_growth``), and
   optionally sources just beyond the open edges of the triangulated surface (``frontier_sources``).
 - ``random``: the baseline: all RCPs head for one random target in the exploration space at a time (same
@@ -66,6 +66,11 @@ class ExplorationConfig:
     # 0.802 / 0.739 without (README, Frontier sources).
     frontier_sources: int = 0
     frontier_step: float = 0.008
+    # A face centre within this of an attractive source is not added (0: the paper's rule: every triangulation
+    # adds its largest faces' centres anew, so a gap the fingers have not reached gathers one source more per
+    # period, 18 at one spot of a 90 s receiver run, and pulls harder). Receiver, 60 s, seeds 1-6, coverage@5mm
+    # mean: 0.864 at 0, 0.758 at 5 mm, 0.753 at 10 mm (README, Triangulation refinement).
+    refine_spacing: float = 0.0
     # The paper's triangulation of the point set: 'ball_pivoting' (the surface) or 'hull' (refinement module).
     # Receiver, 180 s, seeds 1-3, coverage@5mm: hull 0.618 / 0.612 / 0.572; ball pivoting with the field's radii
     # 0.636 / 0.666 / 0.557, with the refined radii below 0.703 / 0.755 / 0.599 (20 faces: 0.664 / 0.739 / 0.463).
@@ -180,7 +185,11 @@ class Exploration:
                     targets.append(frontier_points(triangles, self.config.frontier_step, self.config.frontier_sources,
                                                    self.field.repulsive,
                                                    self.config.refined_radius or self.field.config.explored_radius))
-                self.field.add_attractive(np.vstack(targets),
+                targets = np.vstack(targets)
+                if self.config.refine_spacing > 0 and len(targets) and len(self.field.attractive):
+                    targets = targets[min_squared_distance(targets, self.field.attractive)
+                                      >= self.config.refine_spacing ** 2]
+                self.field.add_attractive(targets,
                                           deletion_radius=self.config.refined_free_radius or None,
                                           explored_radius=self.config.refined_radius or None)
         if self.strategy == 'random':

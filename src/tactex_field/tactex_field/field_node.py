@@ -58,6 +58,8 @@ EXPLORATION_DESCRIPTIONS = {
     'refine_faces': 'Attractive sources added per triangulation (largest faces).',
     'frontier_sources': 'Attractive sources added per ball-pivoting triangulation beyond its open edges (0: off).',
     'frontier_step': 'How far beyond an open edge a frontier source lies [m].',
+    'refine_spacing': 'A refinement or frontier source is not added within this of an attractive source [m] '
+                      '(0: the paper, every triangulation adds its faces anew).',
     'refine_method': "Triangulation of the refinement: 'hull' (convex hull) or 'ball_pivoting' (surface).",
     'pivot_radii': 'ball_pivoting: the ball radii [m].',
     'refined_radius': 'The refinement\'s sources are deleted only by a contact this close [m] (0: '

@@ -215,3 +215,26 @@ def test_each_viewpoint_change_of_dpf_refine_narrows_the_explored_and_deletion_r
     assert refined.field.config.explored_radius == pytest.approx(max(FieldConfig().explored_radius * scale, floor))
     assert refined.field.config.deletion_radius == pytest.approx(max(FieldConfig().deletion_radius * scale, floor))
     assert plain.observer.viewpoint == 0 and plain.field.config == FieldConfig()  # the paper's dpf: unchanged
+
+
+@pytest.mark.parametrize('spacing, per_period', [(0.0, 10), (0.005, 0)])
+def test_a_gap_no_finger_reaches_gathers_a_source_per_triangulation_unless_refine_spacing_keeps_one(spacing,
+                                                                                                     per_period):
+    # The flat face with an untouched strip of 12 mm: every triangulation finds the same ten faces in it.
+    x, y = np.meshgrid(np.arange(0.0, 0.061, 0.004), np.arange(0.0, 0.061, 0.004))
+    points = np.c_[x.ravel(), y.ravel(), np.zeros(x.size)]
+    points = points[(points[:, 0] < 0.0199) | (points[:, 0] > 0.0321)]
+    up = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    estimate = ObjectEstimate(np.zeros(3), np.array([0, 0, 0, 1.0]), np.full(3, 0.1))
+    config = ExplorationConfig(refine_faces=10, refine_period=0.04, isolated_contacts=False, refine_spacing=spacing)
+    run = Exploration(estimate, 10**12, 0, 'dpf+refine', FieldConfig(), config)
+    run.field = DynamicPotentialField(np.zeros((0, 3)), FieldConfig())
+    far, none = np.full((1, 3), 1.0), np.zeros((0, 3))  # the one RCP stays away: nothing is deleted
+    run.step(0, far, [0.0], 0.0, [False], np.zeros((1, 3)), points, up)
+    counts = []
+    for k in range(1, 5):
+        run.step(k * 40_000_000, far, [0.0], 0.0, [False], np.zeros((1, 3)), none, none)
+        counts.append(len(run.field.attractive))
+    assert counts[0] == 10 and np.all(np.diff(counts) == per_period)
+    in_strip = (run.field.attractive[:, 0] > 0.02) & (run.field.attractive[:, 0] < 0.032)
+    assert np.all(in_strip)
