@@ -451,7 +451,7 @@ class Run:
         while time.monotonic() < settled:
             self.spin(0.05)
         recorder = [p for p in self.processes if p.name == 'recorder']
-        with sigint_held():  # a Ctrl-C meanwhile comes when the bag is final, the recorder still close()'s
+        with sigint_held():  # a Ctrl-C meanwhile is delivered once the bag is final; till then close() still stops it
             code = stop_all(recorder, grace=30.0).get('recorder')
         self.processes = [p for p in self.processes if p.name != 'recorder']
         if code not in (0, None):
