@@ -14,18 +14,14 @@ HEADER = ('# The full closure of requirements.txt as tested, pinned (setup insta
 
 
 def pinned_distributions():
-    """{name: version} of every distribution pip installed from an index."""
-    pins = {}
-    for dist in metadata.distributions():
-        installed_by_pip = (dist.read_text('INSTALLER') or '').strip() == 'pip'
-        if installed_by_pip and dist.read_text('direct_url.json') is None:
-            pins[dist.metadata['Name']] = dist.version
-    return pins
+    """{name: distribution} of every distribution pip installed from an index."""
+    return {dist.metadata['Name']: dist for dist in metadata.distributions()
+            if (dist.read_text('INSTALLER') or '').strip() == 'pip' and dist.read_text('direct_url.json') is None}
 
 
 def main():
     """Write constraints.txt next to requirements.txt."""
-    pins = pinned_distributions()
+    pins = {name: dist.version for name, dist in pinned_distributions().items()}
     path = Path(__file__).resolve().parent.parent / 'constraints.txt'
     path.write_text(HEADER + ''.join(f'{name}=={pins[name]}\n' for name in sorted(pins, key=str.lower)))
     print(f'wrote {len(pins)} pins to {path}')

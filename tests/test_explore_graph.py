@@ -127,7 +127,8 @@ def _wait_until_exploring(domain_id, timeout):
     (lambda cli: os.killpg(cli.pid, signal.SIGINT), 130),  # what a terminal's Ctrl-C does: the whole foreground group
     (lambda cli: cli.send_signal(signal.SIGTERM), 143),    # a supervisor stopping the CLI alone
 ], ids=['ctrl-c', 'sigterm'])
-def test_a_stop_signal_stops_every_process_and_finalises_the_bag(tmp_path, processes_of_session, monkeypatch, stop, code):
+def test_a_stop_signal_stops_every_process_and_finalises_the_bag(tmp_path, processes_of_session, monkeypatch, stop,
+                                                                 code):
     from tactex_common.domains import DomainLease
     lease = DomainLease()  # a free domain for the run, so this test can watch it
     domain_id = lease.domain_id

@@ -5,19 +5,18 @@ installs with `-c constraints.txt`, so a pin that disagrees with requirements.tx
 would only show there.
 """
 
-from importlib import metadata
 from pathlib import Path
 import re
+import runpy
 
 from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PIN = re.compile(r'^([A-Za-z0-9_.-]+)(\[[^\]]*\])?==(\S+)$')
-
-
-def _canonical(name):
-    return re.sub(r'[-_.]+', '-', name).lower()
+# What the constraints are made from: the same selection of the venv's distributions the test checks.
+pinned_distributions = runpy.run_path(str(REPO / 'scripts' / 'freeze_constraints.py'))['pinned_distributions']
 
 
 def _pins(path):
@@ -29,7 +28,7 @@ def _pins(path):
             continue
         match = PIN.match(line)
         assert match, f'{path.name}:{number}: not an exact pin: {line!r}'
-        pins[_canonical(match.group(1))] = match.group(3)
+        pins[canonicalize_name(match.group(1))] = match.group(3)
     return pins
 
 
@@ -40,20 +39,17 @@ def test_constraints_agree_with_requirements():
     assert not disagree, f'requirements.txt pin -> constraints.txt pin: {disagree}'
 
 
-def _pip_installed():
-    """{canonical name: distribution} of what pip installed from an index (not editable, not bundled egg-info)."""
-    return {_canonical(dist.metadata['Name']): dist for dist in metadata.distributions()
-            if (dist.read_text('INSTALLER') or '').strip() == 'pip' and dist.read_text('direct_url.json') is None}
 
 
 @pytest.mark.skipif(not (REPO / '.venv').is_dir(), reason='checks the venv the setup made')
 def test_venv_holds_the_constraints():
-    constraints, installed = _pins(REPO / 'constraints.txt'), _pip_installed()
+    constraints = _pins(REPO / 'constraints.txt')
+    installed = {canonicalize_name(name): dist for name, dist in pinned_distributions().items()}
     wrong = {name: (version, installed[name].version if name in installed else None)
              for name, version in constraints.items() if name not in installed or installed[name].version != version}
     assert not wrong, f'constraints.txt pin -> installed version (regenerate: scripts/freeze_constraints.py): {wrong}'
     # A wheel something installed depends on must be pinned too; one a developer added by hand need not be.
-    required = {_canonical(requirement.name) for dist in installed.values() for requirement in
+    required = {canonicalize_name(requirement.name) for dist in installed.values() for requirement in
                 map(Requirement, dist.requires or ()) if not requirement.marker
                 or requirement.marker.evaluate({'extra': ''})}
     unpinned = sorted(name for name in required & set(installed) if name not in constraints)

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from tactex_bringup import evaluation
-from tactex_bringup.bag_io import exploration_start, final_cloud
+from tactex_bringup.bag_io import exploration_start, require_final_cloud
 
 STRATEGIES = ('dpf+refine', 'dpf', 'random')
 OBJECTS = ('receiver', 'box', 'cylinder', 'sphere', 'duck')
@@ -41,9 +41,9 @@ def density_cv(points):
     return float(np.std(nearest) / np.mean(nearest))
 
 
-def final_point_set(bag):
+def timed_point_set(bag):
     """(points, stamps relative to the first step) of the bag's last contact_cloud."""
-    points, _, stamps, _ = final_cloud(bag)
+    points, _, stamps, _ = require_final_cloud(bag)
     return points, stamps - exploration_start(bag)
 
 
@@ -74,7 +74,7 @@ def analyse(summary, times, v_max):
     """Add the benchmark metrics of one run to its summary."""
     mesh = evaluation.scene_from_summary(summary).world_mesh()
     samples = evaluation.surface_samples(mesh)
-    points, stamps = final_point_set(summary['bag'])
+    points, stamps = timed_point_set(summary['bag'])
     curve = evaluation.coverage_curve(points, stamps, samples, 0.005, times)
     t_min = mesh.area / (FINGERTIPS * v_max * SWEEP_WIDTH)
     reached = np.nonzero(curve >= 0.95)[0]

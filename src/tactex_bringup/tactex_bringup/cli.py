@@ -248,8 +248,11 @@ def main(argv=None):
 def _run_command(args, terminated):
     """Run the parsed command; its errors are one line on stderr and an exit status."""
     console = Console(stderr=False)
-    from tactex_bringup.orchestrator import GraphError
-    from tactex_sim.objects import ObjectError
+    try:  # rclpy and pybullet load here, for a second or so: a stop meanwhile is still one line
+        from tactex_bringup.orchestrator import GraphError
+        from tactex_sim.objects import ObjectError
+    except KeyboardInterrupt:
+        return _interrupted(args, terminated)
     try:
         return args.handler(args, console)
     except (ObjectError, ValueError) as error:
@@ -265,11 +268,15 @@ def _run_command(args, terminated):
     except GraphError as error:
         print(f'tactex: error: {error}', file=sys.stderr)
         return 1
-    except KeyboardInterrupt:  # only explore runs a graph and records a bag
-        print(f"tactex: {'terminated' if terminated else 'interrupted'}"
-              + ('; the graph was stopped and the bag finalised' if args.command == 'explore' else ''),
-              file=sys.stderr)
-        return 128 + (signal.SIGTERM if terminated else signal.SIGINT)
+    except KeyboardInterrupt:
+        return _interrupted(args, terminated)
+
+
+def _interrupted(args, terminated):
+    """Say that a Ctrl-C or SIGTERM stopped the command; its exit status (128 + the signal)."""
+    print(f"tactex: {'terminated' if terminated else 'interrupted'}"  # only explore runs a graph and records a bag
+          + ('; the graph was stopped and the bag finalised' if args.command == 'explore' else ''), file=sys.stderr)
+    return 128 + (signal.SIGTERM if terminated else signal.SIGINT)
 
 
 if __name__ == '__main__':

@@ -262,9 +262,9 @@ def check_parameter_sections(path, namespace):
     not declare itself).
 
     A section applies as rcl matches it against a node's full name: ``/**/field`` or ``/tactex/field`` (a key
-    without its leading slash, ``field``, is ``/field``), ``*`` standing for one name and ``**`` for any number,
-    ``/**`` for every node. A file that is not UTF-8 is refused naming it; one YAML cannot parse is left to rcl,
-    whose message names the line.
+    without its leading slash, ``field``, is ``/field``; nested keys join, ``tactex: {field: ...}``), ``*``
+    standing for one name and ``**`` for any number, ``/**`` for every node. A file that is not UTF-8 is refused
+    naming it; one YAML cannot parse is left to rcl, whose message names the line.
     """
     try:
         sections = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
@@ -273,9 +273,19 @@ def check_parameter_sections(path, namespace):
     except yaml.YAMLError:
         return
     names = [f"{namespace.rstrip('/')}/{name}" for name in ('orchestrator', *dict(NODES))]
-    for key in sections if isinstance(sections, dict) else ():
+    for key in _section_keys(sections):
         if not any(_section_pattern(key).fullmatch(name) for name in names):
             raise ValueError(f"{path}: section '{key}' names no node of the graph ({', '.join(names)})")
+
+
+def _section_keys(tree, prefix=''):
+    """The node keys of a parameter file's sections: the path of mapping keys down to each ``ros__parameters``
+    (rcl's nested form ``robot: {field: {ros__parameters: ...}}`` is ``robot/field``)."""
+    for key, value in tree.items() if isinstance(tree, dict) else ():
+        if key == 'ros__parameters':
+            yield prefix
+        else:
+            yield from _section_keys(value, f'{prefix}/{key}' if prefix else str(key))
 
 
 def _section_pattern(key):
@@ -311,8 +321,12 @@ class Run:
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, exc, traceback):
+        try:
+            self.close()
+        except KeyboardInterrupt:  # held while closing; an error already on its way out is the one to report
+            if exc_type is None:
+                raise
         return False
 
     @property

@@ -100,7 +100,8 @@ def test_explore_options_take_numbers_of_any_kind_and_keep_plain_ones():
     options = ExploreOptions(object='box', sim_time=np.int64(3), seed=np.int64(2), size=1, domain_id=np.int32(7),
                              viewpoints=np.int8(1), namespace='/', foxglove_port=0,
                              extra={'recognition': {'max_points': np.int64(100)},
-                                    'sim': {'object_position': np.array([0.0, 0.0, 0.25]), 'gravity': np.float32(-9.5)}})
+                                    'sim': {'object_position': np.array([0.0, 0.0, 0.25]),
+                                            'gravity': np.float32(-9.5)}})
     assert (options.sim_time, options.seed, options.size, options.domain_id, options.viewpoints) == (3.0, 2, 1.0, 7, 1)
     assert [type(v) for v in (options.sim_time, options.seed, options.size, options.domain_id)] == \
         [float, int, float, int]

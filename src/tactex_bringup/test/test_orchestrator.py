@@ -39,6 +39,15 @@ def test_a_section_no_node_of_the_graph_reads_is_refused_naming_it(tmp_path, key
         check_parameter_sections(_file(tmp_path, key), '/robot')
 
 
+def test_nested_sections_are_matched_as_rcl_joins_them(tmp_path):
+    path = tmp_path / 'params.yaml'
+    path.write_text('robot:\n  field:\n    ros__parameters:\n      some_value: 1\n')
+    check_parameter_sections(path, '/robot')
+    path.write_text('/**:\n  fields:\n    ros__parameters:\n      some_value: 1\n')
+    with pytest.raises(ValueError, match=re.escape("section '/**/fields' names no node")):
+        check_parameter_sections(path, '/robot')
+
+
 def test_a_file_that_is_not_text_is_refused_naming_it(tmp_path):
     path = tmp_path / 'params.yaml'
     path.write_bytes(b'/**:\n  ros__parameters:\n    \xff\xfe: 1\n')

@@ -105,7 +105,6 @@ def test_clock_time_is_read_from_the_serialised_message():
     assert _clock_ns(data) == 7_123_456_789
 
 
-@pytest.mark.timeout(60)
 class _Queue:
     """A subscription handle of raw messages (data, {'received_timestamp'}); ``on_take`` runs at the first take."""
 
@@ -151,6 +150,7 @@ def test_a_message_that_arrives_while_others_are_taken_gets_the_clock_of_its_ste
     assert stamps == {b'step 1': 1_000_000_000, b'step 2': 2_000_000_000}
 
 
+@pytest.mark.timeout(60)
 @pytest.mark.parametrize('prefixes', [f'[{NS}]', "['/']"], ids=['clock-not-recorded', 'clock-recorded'])
 def test_recorder_stamps_with_sim_time(node, tmp_path, prefixes):
     bag = tmp_path / 'bag'

@@ -44,8 +44,9 @@ class DomainLease:
         self._file = None
         self.domain_id = None
         for domain_id in range(first, last + 1):
-            # Read-only is enough for flock, and opens another user's lock file too.
-            handle = os.fdopen(os.open(self._dir / f'{domain_id}.lock', os.O_RDONLY | os.O_CREAT, 0o644))
+            handle = _open_lock_file(self._dir / f'{domain_id}.lock')
+            if handle is None:  # another user's, and not readable: theirs to hold
+                continue
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
@@ -67,6 +68,28 @@ class DomainLease:
 
     def __exit__(self, *exc_info):
         self.release()
+
+
+def _open_lock_file(path):
+    """The lock file at ``path`` opened read-only (enough for flock), made readable to all if this call creates
+    it; None when another user's file is not readable or cannot be made. An existing file is opened without
+    O_CREAT, which a sticky directory refuses on another user's file where the kernel protects regular files
+    (fs.protected_regular)."""
+    while True:
+        try:
+            return os.fdopen(os.open(path, os.O_RDONLY))
+        except FileNotFoundError:
+            pass
+        except PermissionError:
+            return None
+        try:
+            descriptor = os.open(path, os.O_RDONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except FileExistsError:  # another process made it meanwhile: open that one
+            continue
+        except PermissionError:  # a directory another user made without write access for others
+            return None
+        os.fchmod(descriptor, 0o644)  # whatever this process's umask
+        return os.fdopen(descriptor)
 
 
 def ros_environment(domain_id, discovery_range='LOCALHOST'):

@@ -59,7 +59,12 @@ def _as_nobody(code):
 def _lease_as_root_then_as_nobody(lock_dir):
     if _as_nobody('import tactex_common.domains').returncode != 0:
         pytest.skip('this checkout or its venv is not readable by the user nobody')
-    held = DomainLease(first=40, last=41, lock_dir=lock_dir)  # root's lock file, mode 0644
+    previous = os.umask(0o077)  # a private umask: the lock file is still readable by other users
+    try:
+        held = DomainLease(first=40, last=41, lock_dir=lock_dir)
+    finally:
+        os.umask(previous)
+    assert (lock_dir / '40.lock').stat().st_mode & 0o777 == 0o644
     other_user = _as_nobody('from tactex_common.domains import DomainLease\n'
                             f'print(DomainLease(first=40, last=41, lock_dir={str(lock_dir)!r}).domain_id)')
     held.release()

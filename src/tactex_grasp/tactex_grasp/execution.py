@@ -62,7 +62,8 @@ class TrialConfig:
     max_raise: float = 0.06                # ... by at most this (the pinch then holds near an edge) [m]
     raise_support: float = 0.003           # ... and stay this far inside the explored extent of their faces [m]
     support_radius: float = 0.005          # explored points this close to a grasp point's line back along the
-                                           # approach are its face (more than the 2 mm point spacing) [m]
+                                           # approach are its face (more than the 2 mm point spacing) [m] ...
+    support_gap: float = 0.006             # ... up to the first gap along it longer than this [m]
     path_step: float = 0.01                # the way in is checked for collisions at this spacing [m]
     body_margin: float = 0.005             # hand spheres keep this from explored points: object pose error [m]
     table_margin: float = 0.005            # hand spheres stay this far above the table [m]
@@ -245,8 +246,8 @@ class GraspTrial:
         explored = np.asarray(points, float) if points is not None and len(points) else None
         tree = cKDTree(explored) if explored is not None else None
         reach = cfg.max_raise if explored is None else min(
-            face_reach(explored, a, -approach, cfg.support_radius),
-            face_reach(explored, b, -approach, cfg.support_radius)) - cfg.raise_support
+            face_reach(explored, a, -approach, cfg.support_radius, cfg.support_gap),
+            face_reach(explored, b, -approach, cfg.support_radius, cfg.support_gap)) - cfg.raise_support
         backs = np.arange(0.0, cfg.approach_distance + 1e-9, cfg.path_step)
         for lift in np.arange(0.0, cfg.max_raise + 1e-9, cfg.raise_step):
             raised_a, raised_b = a - lift * approach, b - lift * approach
@@ -375,14 +376,15 @@ class GraspTrial:
                                        [0.0, 0.0, 0.0], position, childFrameOrientation=orientation)
 
 
-def face_reach(points, start, direction, radius):
-    """How far the explored ``points`` (N×3) go from ``start`` along the unit ``direction``: the largest distance
-    along it of a point within ``radius`` of that half-line (0 when none is). Holes in the point set narrower than
-    the half-line's extent do not shorten it, as the distance to the nearest point would."""
+def face_reach(points, start, direction, radius, max_gap):
+    """How far the explored ``points`` (N×3) go on from ``start`` along the unit ``direction``: along the points
+    within ``radius`` of that half-line, up to the first gap longer than ``max_gap`` (0 when none lies within
+    ``max_gap`` of the start). A hole in the point set shorter than that does not end the face, as the distance
+    to the nearest point would; another surface the line meets beyond a longer gap does not extend it."""
     along = (points - start) @ direction
     across = np.linalg.norm(points - start - np.outer(along, direction), axis=1)
-    near = (along >= 0.0) & (across <= radius)
-    return float(along[near].max()) if np.any(near) else 0.0
+    steps = np.diff(np.concatenate([[0.0], np.sort(along[(along >= 0.0) & (across <= radius)])]))
+    return float(np.sum(steps[:np.argmax(steps > max_gap)] if np.any(steps > max_gap) else steps))
 
 
 def run_trial(urdf_path, pinch, scene, affordance_points, config=TrialConfig(), offset=(0.0, 0.0, 0.0),

@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 import trimesh
 
-from tactex_grasp.execution import GraspTrial, TrialConfig, run_trial, wrist_angles, wrist_pose
+from tactex_grasp.execution import face_reach, GraspTrial, TrialConfig, run_trial, wrist_angles, wrist_pose
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
 
@@ -76,10 +76,25 @@ def test_the_way_in_keeps_the_grasp_points_on_the_explored_faces(pinch):
     box, points = _explored_box()
     centre = np.asarray(box.position)
     a, b = centre - [0.0, 0.035, 0.0], centre + [0.0, 0.035, 0.0]  # the y faces end 5 cm either side along x
-    # Coming in along -x, the first clear pose lies past the faces' end (54 mm along them, 4 mm beyond).
-    (raised_a, raised_b, _, clear), config = _clear_pose(pinch, box, a, b, np.array([-1.0, 0.0, 0.0]), 0.09, points)
+    # Coming in along -x, the first clear pose lies past the faces' end (54 mm along them, 4 mm beyond) ...
+    (_, _, _, clear), config = _clear_pose(pinch, box, a, b, np.array([-1.0, 0.0, 0.0]), 0.09, points)
     assert not clear
-    assert max(raised_a[0], raised_b[0]) - centre[0] <= 0.05 - config.raise_support + 0.001
+    # ... where the faces' explored points end: the raise may go no further than 3 mm short of it.
+    along_x = np.array([1.0, 0.0, 0.0])
+    for point in (a, b):
+        assert face_reach(points, point, along_x, config.support_radius, config.support_gap) == \
+            pytest.approx(0.05, abs=0.002)
+
+
+def test_the_face_reach_spans_holes_but_not_a_gap_to_another_surface():
+    face = np.c_[np.zeros(11), np.zeros(11), np.arange(0.0, 0.0201, 0.002)]  # 0-20 mm, 2 mm apart
+    holed = face[(face[:, 2] < 0.007) | (face[:, 2] > 0.009)]                # a hole: a 4 mm step
+    beyond = np.c_[np.full(6, 0.004), np.zeros(6), np.arange(0.045, 0.0501, 0.001)]  # another surface, 4 mm off
+    up = np.array([0.0, 0.0, 1.0])
+    assert face_reach(holed, np.zeros(3), up, 0.005, 0.006) == pytest.approx(0.02)
+    assert face_reach(np.vstack([face, beyond]), np.zeros(3), up, 0.005, 0.006) == pytest.approx(0.02)
+    assert face_reach(face[5:], np.zeros(3), up, 0.005, 0.006) == 0.0  # the face starts 10 mm away
+    assert face_reach(face[:0], np.zeros(3), up, 0.005, 0.006) == 0.0
 
 
 def test_the_way_in_raises_a_grasp_from_above_along_its_faces_across_the_holes_of_the_point_set(pinch):
