@@ -63,7 +63,7 @@ class TrialConfig:
     raise_support: float = 0.003           # ... and stay this far inside the explored extent of their faces [m]
     support_radius: float = 0.005          # explored points this close to a grasp point's line back along the
                                            # approach are its face (more than the 2 mm point spacing) [m] ...
-    support_gap: float = 0.006             # ... up to the first gap along it longer than this [m]
+    support_gap: float = 0.02              # ... up to the first gap along it longer than this (6 mm: 0.78 top-1) [m]
     path_step: float = 0.01                # the way in is checked for collisions at this spacing [m]
     body_margin: float = 0.005             # hand spheres keep this from explored points: object pose error [m]
     table_margin: float = 0.005            # hand spheres stay this far above the table [m]
