@@ -2,6 +2,7 @@
 applies them) and what a held run raises."""
 
 import re
+import shutil
 from types import SimpleNamespace
 
 import pytest
@@ -79,3 +80,26 @@ def test_a_held_run_whose_recorder_failed_raises_that_not_the_missing_bag(monkey
     monkeypatch.setattr(orchestrator, 'summarize', lambda *args: {})
     with pytest.raises(GraphError, match='code -9'):
         orchestrator.run_exploration(SimpleNamespace(summary=None), hold=lambda run, summary: None)
+
+
+def test_a_stop_held_while_closing_gives_way_to_the_error_already_on_its_way_out(tmp_path, monkeypatch):
+    run = orchestrator.Run(orchestrator.ExploreOptions(object='box', bag=str(tmp_path / 'bag')))
+
+    def interrupted_close():
+        shutil.rmtree(run.workdir, ignore_errors=True)
+        raise KeyboardInterrupt  # what sigint_held delivers at the end of close() after a Ctrl-C meanwhile
+
+    def raised_by(body):  # a KeyboardInterrupt escaping into pytest would end the whole session, not this test
+        try:
+            with run:
+                body()
+        except BaseException as error:  # noqa: BLE001
+            return error
+        return None
+
+    def node_died():
+        raise GraphError("node 'sim' was killed by SIGKILL")
+
+    monkeypatch.setattr(run, 'close', interrupted_close)
+    assert isinstance(raised_by(node_died), GraphError)
+    assert isinstance(raised_by(lambda: None), KeyboardInterrupt)  # nothing else on its way out: the stop is the news
