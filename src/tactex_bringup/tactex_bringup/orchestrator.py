@@ -274,7 +274,8 @@ def check_parameter_sections(path, namespace):
         return
     names = [f"{namespace.rstrip('/')}/{name}" for name in ('orchestrator', *dict(NODES))]
     for key in _section_keys(sections):
-        if not any(_section_pattern(key).fullmatch(name) for name in names):
+        pattern = _section_pattern(key)
+        if not any(pattern.fullmatch(name) for name in names):
             raise ValueError(f"{path}: section '{key}' names no node of the graph ({', '.join(names)})")
 
 
