@@ -154,6 +154,30 @@ def test_a_stop_signal_stops_every_process_and_finalises_the_bag(tmp_path, proce
     assert (bag / 'logs' / 'field.log').is_file()  # the run was closed: its logs are kept in the bag
 
 
+def test_sigterm_to_the_exploration_benchmark_stops_its_running_exploration_and_finalises_its_bag(
+        tmp_path, processes_of_session):
+    env = dict(os.environ, AMENT_PREFIX_PATH=sys.prefix, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    cli = subprocess.Popen([sys.executable, '-m', 'tactex_bringup.cli', 'bench', 'exploration', '--objects', 'sphere',
+                            '--strategies', 'dpf', '--seeds', '1', '2', '--sim-time', '600', '--jobs', '1', '--out',
+                            str(tmp_path / 'results')],
+                           env=env, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    bag = tmp_path / 'runs' / 'sphere-dpf-seed1'
+    deadline = time.monotonic() + 90
+    while not list(bag.glob('*.mcap')) and time.monotonic() < deadline:  # the recorder has begun the bag
+        time.sleep(0.2)
+    time.sleep(3.0)  # let the exploration run
+    cli.send_signal(signal.SIGTERM)
+    _, stderr = cli.communicate(timeout=60)  # not the 600 s of sim time the run was asked for
+    assert cli.returncode == 143, stderr
+    assert 'terminated' in stderr
+    time.sleep(0.5)
+    assert processes_of_session(cli.pid) == []
+    assert len(list(read_messages_rosbags(bag))) > 0  # finalised: rosbags reads it from its metadata
+    assert (bag / 'logs' / 'field.log').is_file()
+    assert not (tmp_path / 'runs' / 'sphere-dpf-seed2').exists()  # the queued run never started
+    assert not (tmp_path / 'results' / 'exploration.json').exists()
+
+
 @pytest.mark.slow
 def test_receiver_acceptance_and_determinism(tmp_path, run_tactex):
     """Issue 2 acceptance: 60 s on the receiver, seed 1, twice."""

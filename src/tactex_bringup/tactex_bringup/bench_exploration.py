@@ -11,13 +11,11 @@ a bare simulator the bound the physics alone sets (``run_real_time_benchmark`` d
 Results: ``exploration.json``, ``exploration.md`` and PNG plots in the output directory.
 """
 
-from concurrent.futures import ThreadPoolExecutor
 import datetime
 import json
 import os
 from pathlib import Path
 import shutil
-import subprocess
 import sys
 
 import numpy as np
@@ -25,6 +23,7 @@ from scipy.spatial import cKDTree
 
 from tactex_bringup import evaluation
 from tactex_bringup.bag_io import exploration_start, require_final_cloud
+from tactex_bringup.processes import ChildCommands, parallel_commands
 
 STRATEGIES = ('dpf+refine', 'dpf', 'random')
 OBJECTS = ('receiver', 'box', 'cylinder', 'sphere', 'duck')
@@ -52,9 +51,10 @@ def object_label(object_name):
     return Path(object_name).stem
 
 
-def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag='', skin=True):
-    """One exploration (node parameters from ``params_file``, default config; the plain hand unless ``skin``);
-    returns its summary dict (or an error entry)."""
+def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, tag='', skin=True, commands=None):
+    """One exploration (node parameters from ``params_file``, default config; the plain hand unless ``skin``),
+    run by ``commands`` (a processes.ChildCommands, a new one by default); returns its summary dict (or an error
+    entry)."""
     run_name = f'{object_label(object_name)}-{strategy}-seed{seed}{tag}'
     bag = runs_dir / run_name
     shutil.rmtree(bag, ignore_errors=True)
@@ -63,7 +63,7 @@ def run_one(object_name, strategy, seed, sim_time, runs_dir, params_file=None, t
                strategy, '--seed', str(seed), '--sim-time', str(sim_time), '--bag', str(bag), '--summary',
                str(summary_path), '--no-progress'] + (['--params-file', str(params_file)] if params_file else []) \
         + ([] if skin else ['--no-skin'])
-    result = subprocess.run(command, capture_output=True, text=True)
+    result = (commands or ChildCommands()).run(command)
     if result.returncode != 0:
         return {'object': object_label(object_name), 'strategy': strategy, 'seed': seed,
                 'error': result.stderr.strip()[-500:]}
@@ -351,8 +351,9 @@ def run_benchmark(out_dir='bench/results', strategies=STRATEGIES, objects=OBJECT
     plan = [(o, s, n) for o in objects for s in strategies for n in seeds]
     times = np.arange(0.0, sim_time + 1e-9, 5.0)
     runs = []
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        for summary in pool.map(lambda job: run_one(*job, sim_time, runs_dir, params_file, skin=skin), plan):
+    with parallel_commands(jobs) as (pool, commands):
+        for summary in pool.map(lambda job: run_one(*job, sim_time, runs_dir, params_file, skin=skin,
+                                                    commands=commands), plan):
             if 'error' in summary:
                 log(f"{summary['object']} {summary['strategy']} seed {summary['seed']}: FAILED {summary['error']}")
                 runs.append(summary)

@@ -8,7 +8,6 @@ itself.
 
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -64,40 +63,34 @@ def _rotation_matrix(rotation_deg):
 
 
 def run_explorations(jobs, bag_root, max_parallel=2, sim_time=60.0, log=print):
-    """Run ``tactex explore`` for each job dict (label, object, seed, rotation), at most ``max_parallel`` at once.
+    """Run ``tactex explore`` for each job dict (label, object, seed, rotation), at most ``max_parallel`` at once;
+    a Ctrl-C stops the running ones (their bags finalised) and starts no further one.
 
     Existing bags are reused. Returns the jobs with a ``bag`` key for those that succeeded.
     """
+    from tactex_bringup.processes import parallel_commands
     bag_root = Path(bag_root)
     bag_root.mkdir(parents=True, exist_ok=True)
     tactex = str(Path(sys.executable).with_name('tactex'))
-    pending, running, done = list(jobs), [], []
-    while pending or running:
-        while pending and len(running) < max_parallel:
-            job = pending.pop(0)
-            bag = bag_root / f"{job['label']}-seed{job['seed']}-r{'_'.join(str(int(a)) for a in job['rotation'])}"
-            job = dict(job, bag=str(bag))
-            if (bag / 'summary.json').exists():
-                done.append(job)
-                continue
-            obj = posed_object_file(job['label'], job['rotation'], bag_root / 'objects')
-            command = [tactex, 'explore', '--object', obj, '--sim-time', str(sim_time), '--seed', str(job['seed']),
-                       '--bag', str(bag), '--no-progress']
-            log(f"explore {bag.name}")
-            running.append((subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE), job,
-                            time.monotonic()))
-        time.sleep(0.5)
-        for entry in list(running):
-            process, job, started = entry
-            if process.poll() is None:
-                continue
-            running.remove(entry)
-            if process.returncode == 0:
-                done.append(job)
-                log(f"  done {Path(job['bag']).name} in {time.monotonic() - started:.0f} s")
-            else:
-                log(f"  FAILED {Path(job['bag']).name}: {process.stderr.read().decode()[-300:]}")
-    return done
+
+    def explore(job, commands):
+        if (Path(job['bag']) / 'summary.json').exists():
+            return job, None
+        obj = posed_object_file(job['label'], job['rotation'], bag_root / 'objects')
+        log(f"explore {Path(job['bag']).name}")
+        started = time.monotonic()
+        result = commands.run([tactex, 'explore', '--object', obj, '--sim-time', str(sim_time), '--seed',
+                               str(job['seed']), '--bag', job['bag'], '--no-progress'])
+        if result.returncode == 0:
+            log(f"  done {Path(job['bag']).name} in {time.monotonic() - started:.0f} s")
+        else:
+            log(f"  FAILED {Path(job['bag']).name}: {result.stderr[-300:]}")
+        return job, result.returncode
+
+    planned = [dict(job, bag=str(bag_root / f"{job['label']}-seed{job['seed']}-r"
+                                            f"{'_'.join(str(int(a)) for a in job['rotation'])}")) for job in jobs]
+    with parallel_commands(max_parallel) as (pool, commands):
+        return [job for job, code in pool.map(lambda job: explore(job, commands), planned) if not code]
 
 
 # ---- benchmarks -------------------------------------------------------------------------------------------

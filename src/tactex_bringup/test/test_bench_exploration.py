@@ -15,11 +15,14 @@ from tactex_bringup.orchestrator import default_params_file
 def test_a_variant_benchmark_passes_its_parameters_and_hand_to_every_run(tmp_path, monkeypatch):
     commands = []
 
-    def fake_run(command, **_):
-        commands.append(command)
-        return subprocess.CompletedProcess(command, 1, '', 'no graph here')
+    class NoGraph:
+        """ChildCommands that records each command and fails it."""
 
-    monkeypatch.setattr(bench_exploration.subprocess, 'run', fake_run)
+        def run(self, command):
+            commands.append(command)
+            return subprocess.CompletedProcess(command, 1, None, 'no graph here')
+
+    monkeypatch.setattr(bench_exploration, 'ChildCommands', NoGraph)
     params = tmp_path / 'variant.yaml'
     entry = bench_exploration.run_one('receiver', 'dpf', 3, 1.0, tmp_path, params, skin=False)
     assert entry == {'object': 'receiver', 'strategy': 'dpf', 'seed': 3, 'error': 'no graph here'}
