@@ -1,8 +1,11 @@
 """The orchestrator without a graph: parameter-file sections (checked against the graph's node names the way rcl
-applies them) and what a held run raises."""
+applies them), what a held run raises, and a stop while a run closes held until it is closed."""
 
+import os
 import re
 import shutil
+import signal
+import time
 from types import SimpleNamespace
 
 import pytest
@@ -103,3 +106,34 @@ def test_a_stop_held_while_closing_gives_way_to_the_error_already_on_its_way_out
     monkeypatch.setattr(run, 'close', interrupted_close)
     assert isinstance(raised_by(node_died), GraphError)
     assert isinstance(raised_by(lambda: None), KeyboardInterrupt)  # nothing else on its way out: the stop is the news
+
+
+def _ctrl_c_midway(done):
+    """A stand-in for a step of closing a run that gets a Ctrl-C halfway and then finishes (``done`` records it)."""
+    def step(*_args, **_kwargs):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.2)  # an unheld SIGINT raises KeyboardInterrupt here, before the step is done
+        done.append(True)
+        return {}
+    return step
+
+
+def test_a_stop_while_the_run_closes_is_held_until_it_is_closed(tmp_path, monkeypatch):
+    run = orchestrator.Run(orchestrator.ExploreOptions(object='box', bag=str(tmp_path / 'bag')))
+    released = []
+    monkeypatch.setattr(run, '_release', _ctrl_c_midway(released))
+    with pytest.raises(KeyboardInterrupt):
+        run.close()
+    assert released and not run.workdir.exists()  # the graph stopped and the work directory went, then the stop
+
+
+def test_a_stop_while_the_recorder_finalises_the_bag_is_held_until_it_has(tmp_path, monkeypatch):
+    run = orchestrator.Run(orchestrator.ExploreOptions(object='box', bag=str(tmp_path / 'bag')))
+    finalised = []
+    monkeypatch.setattr(orchestrator, 'stop_all', _ctrl_c_midway(finalised))
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run.stop_recording(settle=0.0)
+        assert finalised
+    finally:
+        shutil.rmtree(run.workdir, ignore_errors=True)
