@@ -137,3 +137,35 @@ def test_a_stop_while_the_recorder_finalises_the_bag_is_held_until_it_has(tmp_pa
         assert finalised
     finally:
         shutil.rmtree(run.workdir, ignore_errors=True)
+
+
+def test_the_final_cloud_counts_as_received_only_when_stamped_at_or_after_the_finish():
+    import rclpy
+    from sensor_msgs.msg import PointCloud2
+    from tactex_common.conversions import time_from_ns
+    from tactex_common.domains import DomainLease
+    from tactex_interfaces.msg import ExplorationStatus
+    lease = DomainLease()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=lease.domain_id)
+    try:
+        monitor = orchestrator._Monitor(context, '/tactex')
+
+        def cloud(seconds):
+            msg = PointCloud2()
+            msg.header.stamp = time_from_ns(int(seconds * 1e9))
+            return msg
+
+        monitor._on_cloud(cloud(9.5))
+        assert not monitor.cloud_complete()  # no finish yet
+        monitor._on_status(ExplorationStatus(state=ExplorationStatus.FINISHED, header=cloud(10.0).header))
+        assert not monitor.cloud_complete()  # the last cloud is older than the finish: the summary says so
+        monitor._on_cloud(cloud(10.0))
+        assert monitor.cloud_complete()
+        monitor._on_cloud(cloud(9.0))        # a late older one does not replace it
+        assert monitor.cloud_complete() and monitor.cloud.header.stamp.sec == 10
+        monitor.executor.shutdown()
+        monitor.node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+        lease.release()
