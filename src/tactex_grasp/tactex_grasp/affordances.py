@@ -1,6 +1,7 @@
 """Grasp affordances: ranked pairs of opposing planar faces of an oriented point set (pure).
 
-Every pair of faces that could pass (``candidate_pairs``, an exact bound: not all F² pairs are formed) goes
+Every pair of faces that could pass (``candidate_pairs``, an exact bound: only nearly opposing faces in reach are
+paired, within a budget of pairs per request) goes
 through the filter pipeline of Bierbaum et al. (section 4), in its order: parallelism, face size, mutual
 visibility, face distance. A filter returns 0 to reject a pair or a positive value to accept it; an accepted
 pair's score is the sum of its filter outputs. An optional fifth filter,
@@ -29,7 +30,8 @@ from scipy.spatial import cKDTree
 import shapely
 from shapely.geometry import Polygon
 
-from tactex_grasp.faces import FaceParameters, face_boundaries, grow_faces, plane_basis
+from tactex_common.bounds import MAX_COORDINATE
+from tactex_grasp.faces import FaceParameters, PlanningError, face_boundaries, grow_faces, plane_basis
 
 FILTERS = ('parallelism', 'face_size', 'mutual_visibility', 'face_distance', 'approach')
 
@@ -71,7 +73,16 @@ PARAMETER_NAMES = tuple(f.name for f in fields(GraspParameters) if f.name != 'ap
 _INTEGER_PARAMETERS = ('neighbour_count', 'min_face_points')
 
 
-MAX_NEIGHBOUR_COUNT = 256  # the neighbour graph holds points x count entries: a bound keeps a request's memory sane
+# The neighbour graph holds up to 2 x points x count entries: a bound keeps a request's memory sane (its padded
+# form has a budget of its own, faces.MAX_PADDED_NEIGHBOURS).
+MAX_NEIGHBOUR_COUNT = 256
+# The range of each planner threshold: check_parameters refuses a value outside it, the grasp node declares it in
+# the parameter's descriptor. Lengths, areas and the weight are bounded by 1 km (tactex_common.bounds), the angles
+# by a right angle; a centre cell below 0.1 mm would only make the occupied-cell centroid the points' mean.
+PARAMETER_RANGES = {**{name: (0.0, MAX_COORDINATE) for name in PARAMETER_NAMES},
+                    'neighbour_count': (1, MAX_NEIGHBOUR_COUNT), 'min_face_points': (3, 1000000),
+                    'max_normal_angle': (0.0, math.pi / 2), 'max_parallel_angle': (0.0, math.pi / 2),
+                    'min_axis_tilt': (0.0, math.pi / 2), 'centre_cell': (1e-4, MAX_COORDINATE)}
 
 
 def check_parameters(params):
@@ -80,19 +91,17 @@ def check_parameters(params):
         value = getattr(params, name)
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             return f"parameter '{name}' must be a finite number, got {value!r}"
-    for name, least, most in (('min_face_points', 3, math.inf), ('neighbour_count', 1, MAX_NEIGHBOUR_COUNT)):
-        value = getattr(params, name)
+    for name in _INTEGER_PARAMETERS:
+        value, (least, most) = getattr(params, name), PARAMETER_RANGES[name]
         if not least <= value <= most or value != int(value):
-            bound = f'>= {least}' if most == math.inf else f'in [{least}, {most}]'
-            return f"parameter '{name}' must be an integer {bound}, got {value!r}"
+            return f"parameter '{name}' must be an integer in [{least}, {most}], got {value!r}"
     for name in PARAMETER_NAMES:
-        value = getattr(params, name)
+        value, (least, most) = getattr(params, name), PARAMETER_RANGES[name]
         if value < 0 or (value == 0 and name not in ('min_axis_tilt', 'min_overlap_area', 'min_face_area',
                                                       'min_width', 'outline_radius', 'centre_weight')):
             return f"parameter '{name}' must be {'> 0' if value == 0 else '>= 0'}, got {value!r}"
-    for angle in ('max_normal_angle', 'max_parallel_angle', 'min_axis_tilt'):
-        if getattr(params, angle) > math.pi / 2:
-            return f"parameter '{angle}' must be at most pi/2 rad, got {getattr(params, angle)!r}"
+        if not least <= value <= most:
+            return f"parameter '{name}' must be in [{least:g}, {most:g}], got {value!r}"
     if params.min_face_area > params.max_face_area:
         return f"'min_face_area' ({params.min_face_area}) exceeds 'max_face_area' ({params.max_face_area})"
     if params.min_width >= params.max_width:
@@ -320,13 +329,23 @@ def evaluate_pairs(faces, pairs, params, object_centre=None):
             for k in range(len(pair['a']))]
 
 
-def candidate_pairs(faces, params):
+# Candidate pairs one request may bring to the pipeline: memory and time grow with them (mutual visibility is a
+# polygon intersection per pair, ~20 us), so a budget keeps a request from stalling or exhausting the grasp node.
+# Real explorations stay far below it (20k samples of the receiver: tens of thousands at most).
+DEFAULT_MAX_PAIRS = 500000
+
+
+def candidate_pairs(faces, params, max_pairs=DEFAULT_MAX_PAIRS):
     """The face index pairs (i < j, in order) that parallelism and face distance could accept, found without
     forming all F² pairs: nearly opposing normals, and centres at most ``max_width`` plus both faces' radii apart.
+    PlanningError when more than ``max_pairs`` candidates would be formed.
 
     The bound is exact, not a heuristic: a pair's grasp points lie on one line along its axis inside both faces'
     outlines (through the centroid of their overlap), so they are at most the width apart and each within its
-    face's radius (the farthest outline vertex from its centre) of that centre.
+    face's radius (the farthest outline vertex from its centre) of that centre. The search is one KD-tree over
+    each face's centre and its scaled normal against the centres and reversed normals, so faces that do not
+    nearly oppose are never paired; faces larger than half the width (few: each spans a hand) are paired
+    with every face directly, so that one of them does not widen every other face's search.
     """
     if len(faces) < 2:
         return np.zeros((0, 2), dtype=int)
@@ -336,7 +355,30 @@ def candidate_pairs(faces, params):
                                              return_index=True)
     radii = np.zeros(len(faces))
     np.maximum.at(radii, owner, np.linalg.norm(outline, axis=1))
-    pairs = cKDTree(centres).query_pairs(params.max_width + 2.0 * radii.max() + 1e-9, output_type='ndarray')
+    large = radii > 0.5 * params.max_width
+    small = np.flatnonzero(~large)
+    # Opposing within max_parallel_angle: |n_a + n_b| <= 2 sin(angle / 2). Normals scaled so that this bound
+    # weighs as much as the distance bound, one 6D ball of sqrt(2) times the distance bound holds every such pair.
+    reach = params.max_width + 2.0 * (radii[small].max() if len(small) else 0.0) + 1e-9
+    scale = reach / max(2.0 * math.sin(0.5 * params.max_parallel_angle), 1e-6)
+    forward = cKDTree(np.hstack([centres[small], scale * normals[small]]))
+    reverse = cKDTree(np.hstack([centres[small], -scale * normals[small]]))
+    ball = math.sqrt(2.0) * reach
+    count = (forward.count_neighbors(reverse, ball) // 2 if len(small) > 1 else 0) + int(large.sum()) * len(faces)
+    if count > max_pairs:
+        raise PlanningError(f'{len(faces)} faces would form {count} candidate pairs, more than the {max_pairs} a '
+                            'request may: thin the point set or coarsen the faces (max_normal_angle, '
+                            'max_plane_distance)')
+    pairs = [np.zeros((0, 2), dtype=int)]
+    if len(small) > 1:
+        found = forward.sparse_distance_matrix(reverse, ball, output_type='ndarray')
+        found = found[found['i'] < found['j']]   # each pair is found both ways round (and no face with itself)
+        pairs.append(small[np.stack([found['i'], found['j']], axis=1)])
+    for face in np.flatnonzero(large):  # with every face but the large ones paired already
+        others = np.flatnonzero(~large | (np.arange(len(faces)) > face))
+        others = others[others != face]
+        pairs.append(np.sort(np.stack([np.full(len(others), face), others], axis=1), axis=1))
+    pairs = np.concatenate(pairs)
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     a, b = pairs[:, 0], pairs[:, 1]
     near = np.linalg.norm(centres[a] - centres[b], axis=1) <= params.max_width + radii[a] + radii[b] + 1e-9
@@ -344,12 +386,12 @@ def candidate_pairs(faces, params):
     return pairs[near & opposing]
 
 
-def plan_grasps(points, normals, params=GraspParameters(), max_results=None):
+def plan_grasps(points, normals, params=GraspParameters(), max_results=None, max_pairs=DEFAULT_MAX_PAIRS):
     """Faces and ranked affordances (best score plus centre term first, ties by face indices) of an oriented
-    point set."""
+    point set; PlanningError when its faces would form more than ``max_pairs`` candidate pairs."""
     start = time.perf_counter()
     faces = grow_faces(points, normals, params.face_parameters(), params.outline_radius)
-    pairs = candidate_pairs(faces, params)
+    pairs = candidate_pairs(faces, params, max_pairs)
     centre = occupied_centroid(points, params.centre_cell) if len(pairs) else None
     affordances = evaluate_pairs(faces, pairs, params, centre)
     affordances.sort(key=lambda x: (-x.rank_key, x.face_a, x.face_b))

@@ -14,6 +14,8 @@ from scipy.spatial import cKDTree
 import shapely
 from shapely.geometry import Polygon
 
+from tactex_common.bounds import unit_rows
+
 
 @dataclass(frozen=True)
 class FaceParameters:
@@ -127,13 +129,27 @@ def neighbour_graph(points, count, radius):
     return (graph + graph.T).tocsr()
 
 
+class PlanningError(ValueError):
+    """A point set the planner refuses: planning it would take more memory or time than a request may."""
+
+
+# Entries of the padded neighbour array (4 bytes each) one request may need. The array is N x the largest degree,
+# and a point can be among the nearest neighbours of many more points than its own ``count`` (a hub).
+MAX_PADDED_NEIGHBOURS = 50_000_000
+
+
 def padded_neighbours(graph):
-    """The CSR graph's rows as an (N, max degree) index array padded with N (a sentinel index).
+    """The CSR graph's rows as an (N, max degree) index array padded with N (a sentinel index); PlanningError
+    when that array would exceed MAX_PADDED_NEIGHBOURS entries.
 
     Gathering a frontier's neighbours is then one fancy index instead of a ragged slice per row.
     """
     n = graph.shape[0]
     degrees = np.diff(graph.indptr)
+    if n * int(degrees.max(initial=0)) > MAX_PADDED_NEIGHBOURS:
+        raise PlanningError(f'one of the {n} points neighbours {int(degrees.max())} others: the neighbour graph '
+                            f'would exceed {MAX_PADDED_NEIGHBOURS} entries (lower neighbour_count or '
+                            'neighbour_radius)')
     padded = np.full((n, max(int(degrees.max(initial=0)), 1)), n, dtype=graph.indices.dtype)
     rows = np.repeat(np.arange(n), degrees)
     padded[rows, np.arange(len(rows)) - graph.indptr[rows]] = graph.indices
@@ -155,7 +171,7 @@ def grow_faces(points, normals, params=FaceParameters(), outline_radius=0.0):
         kept = np.sort(first)
         return [replace(face, members=kept[face.members])
                 for face in grow_faces(points[kept], normals[kept], params, outline_radius)]
-    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = unit_rows(normals)[0]
     graph = neighbour_graph(points, params.neighbour_count, params.neighbour_radius)
     # Flat neighbourhoods first: seeds whose neighbours agree with their normal grow the cleanest faces.
     rows = np.repeat(np.arange(len(points)), np.diff(graph.indptr))

@@ -16,7 +16,8 @@ from tactex_common.conversions import cloud_from_msg
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
 from tactex_common.qos import LOCKSTEP
-from tactex_grasp.affordances import PARAMETER_NAMES, check_parameters, plan_grasps, replace_parameters
+from tactex_grasp.affordances import (DEFAULT_MAX_PAIRS, PARAMETER_NAMES, PARAMETER_RANGES, PlanningError,
+                                     check_parameters, plan_grasps, replace_parameters)
 from tactex_grasp.grasp_msgs import affordance_to_msg, markers
 from tactex_grasp.hand_model import PinchModel, default_parameters
 from tactex_grasp.requests import DEFAULT_MAX_POINTS, DEFAULT_MIN_POINTS, resolve_request, validate_points
@@ -35,7 +36,8 @@ class GraspNode(Node):
         defaults = default_parameters(urdf_path, PinchModel(urdf_path))
         values = {name: declare(self, name, getattr(defaults, name),
                                 f'Planner threshold {name} (default derived from the hand URDF).',
-                                minimum=0.0, maximum=1e3) for name in PARAMETER_NAMES}
+                                minimum=PARAMETER_RANGES[name][0], maximum=PARAMETER_RANGES[name][1])
+                  for name in PARAMETER_NAMES}
         values['approach_hint'] = tuple(declare(self, 'approach_hint', list(defaults.approach_hint),
                                                 'Direction the hand prefers to approach in (in world_frame).'))
         self._defaults = replace_parameters(defaults, values)
@@ -48,6 +50,9 @@ class GraspNode(Node):
                                    minimum=3, maximum=1000000)
         self._max_points = declare(self, 'max_points', DEFAULT_MAX_POINTS, 'Largest point set a request may carry.',
                                    minimum=3, maximum=10000000)
+        self._max_pairs = declare(self, 'max_candidate_pairs', DEFAULT_MAX_PAIRS, 'Most face pairs one request may '
+                                  'bring to the filter pipeline; a point set whose faces would form more is refused '
+                                  '(time and memory grow with them).', minimum=1, maximum=100000000)
         if self._min_points > self._max_points:
             raise ValueError(f"parameter 'min_points' ({self._min_points}) exceeds 'max_points' "
                              f'({self._max_points}): every request would be refused')
@@ -97,7 +102,11 @@ class GraspNode(Node):
             response.message = error
             return response
         started = time.perf_counter()
-        result = plan_grasps(points, normals, params, max_results=limit)
+        try:
+            result = plan_grasps(points, normals, params, max_results=limit, max_pairs=self._max_pairs)
+        except PlanningError as error:
+            response.message = f'refused: {error}'
+            return response
         response.affordances = [affordance_to_msg(a, result.faces) for a in result.affordances]
         response.point_count, response.face_count = len(points), len(result.faces)
         response.compute_time = time.perf_counter() - started

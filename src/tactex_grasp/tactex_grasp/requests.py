@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from tactex_common.bounds import MAX_COORDINATE
+from tactex_common.bounds import MAX_COORDINATE, unit_rows
 from tactex_grasp.affordances import check_parameters, with_overrides
 
 # The point-set sizes a request may carry unless the grasp node's min_points and max_points say otherwise.
@@ -21,7 +21,7 @@ def validate_points(points, normals, min_points, max_points):
     bad = ~(np.all(np.isfinite(points), axis=1) & np.all(np.isfinite(normals), axis=1))
     if bad.any():
         return f'{int(bad.sum())} of {count} points have NaN or infinite coordinates or normals'
-    lengths = np.linalg.norm(normals, axis=1)
+    lengths = unit_rows(normals)[1]
     if np.any(lengths < 1e-6):
         return f'{int(np.sum(lengths < 1e-6))} points have a zero normal'
     if np.max(np.abs(points)) > MAX_COORDINATE:

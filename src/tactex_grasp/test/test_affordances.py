@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from shapely.geometry import box as shapely_box
 
-from tactex_grasp.affordances import (GraspParameters, candidate_pairs, check_parameters, evaluate_pairs, face_distance,
-                                      face_size, grasping_frames, mutual_visibility, parallelism, plan_grasps,
-                                      with_overrides)
+from tactex_grasp import faces as faces_module
+from tactex_grasp.affordances import (GraspParameters, PlanningError, candidate_pairs, check_parameters,
+                                      evaluate_pairs, face_distance, face_size, grasping_frames, mutual_visibility,
+                                      parallelism, plan_grasps, with_overrides)
 from tactex_grasp.faces import Face, face_boundaries, grow_faces, plane_basis
 
 
@@ -119,6 +120,40 @@ def test_the_candidate_pairs_lose_no_affordance_of_all_pairs_and_skip_the_far_on
     assert len(candidates) == opposing // 2  # the same box's pairs only, not the other box's
 
 
+def test_the_candidate_pairs_are_every_pair_in_reach_nearly_opposing_also_with_large_faces():
+    rng = np.random.default_rng(4)
+    normals = rng.normal(size=(300, 3))
+    faces = [square_face(c, n, half=h) for c, n, h in zip(rng.random((300, 3)) * 0.3, normals,
+                                                           rng.choice([0.005, 0.01, 0.08], 300, p=[0.6, 0.38, 0.02]))]
+    faces.append(square_face((0.15, 0.15, 0.0), (0.0, 0.0, 1.0), half=0.2))   # a plate spanning the set
+    params = GraspParameters(max_width=0.1)
+    centres = np.array([f.centre for f in faces])
+    radii = np.array([np.max(np.linalg.norm(np.asarray(f.polygon.exterior.coords), axis=1)) for f in faces])
+    expected = [(i, j) for i in range(len(faces)) for j in range(i + 1, len(faces))
+                if np.linalg.norm(centres[i] - centres[j]) <= params.max_width + radii[i] + radii[j]
+                and faces[i].normal @ faces[j].normal < -math.cos(params.max_parallel_angle)]
+    assert [tuple(pair) for pair in candidate_pairs(faces, params)] == expected
+    assert len(expected) > 100 and any(len(faces) - 1 in pair for pair in expected)
+
+
+def test_a_point_set_whose_faces_would_form_too_many_pairs_is_refused(sample_box):
+    points, normals = sample_box((0.09, 0.06, 0.05), 3000, seed=2)
+    planned = plan_grasps(points, normals, GraspParameters(), max_pairs=1000).affordances
+    assert planned
+    # normals whose squared length overflows are directions all the same
+    assert [a.score for a in plan_grasps(points, 1e200 * normals, GraspParameters()).affordances] == \
+        [a.score for a in planned]
+    with pytest.raises(PlanningError, match='candidate pairs, more than the 2 a request may'):
+        plan_grasps(points, normals, GraspParameters(), max_pairs=2)
+
+
+def test_a_neighbour_graph_too_large_to_pad_is_refused(sample_box, monkeypatch):
+    points, normals = sample_box((0.09, 0.06, 0.05), 3000, seed=2)
+    monkeypatch.setattr(faces_module, 'MAX_PADDED_NEIGHBOURS', 3000 * 10)
+    with pytest.raises(PlanningError, match='neighbour graph would exceed 30000 entries'):
+        plan_grasps(points, normals, GraspParameters(neighbour_count=20))
+
+
 def test_overrides_and_parameter_checks():
     params = with_overrides(GraspParameters(), ['max_width', 'min_face_points'], [0.2, 5.0])
     assert params.max_width == 0.2 and params.min_face_points == 5 and isinstance(params.min_face_points, int)
@@ -136,3 +171,8 @@ def test_overrides_and_parameter_checks():
         assert check_parameters(with_overrides(GraspParameters(), ['neighbour_count'], [bad])).startswith(
             "parameter 'neighbour_count' must be an integer in [1, 256], got ")
     assert 'max_parallel_angle' in check_parameters(GraspParameters(max_parallel_angle=float('nan')))
+    # what the grasp node's descriptors also declare: angles up to a right angle, a centre cell from 0.1 mm
+    assert check_parameters(GraspParameters(max_parallel_angle=2.0)) == \
+        "parameter 'max_parallel_angle' must be in [0, 1.5708], got 2.0"
+    assert 'centre_cell' in check_parameters(GraspParameters(centre_cell=1e-300))
+    assert 'max_width' in check_parameters(GraspParameters(max_width=1e300))

@@ -53,6 +53,25 @@ def test_valid_request_gets_ranked_affordances(node_client):
     assert response.header.frame_id == 'world'
 
 
+def test_a_set_whose_faces_would_form_too_many_pairs_is_refused_and_the_node_answers_on(node_client):
+    process, executor, client = node_client
+    # 16000 patches of 4 points 0.2 mm apart with random normals in a 10 cm cube: 16000 tiny faces, all in reach
+    rng = np.random.default_rng(0)
+    normals = rng.normal(size=(16000, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    u = np.cross(normals, [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(normals, u)
+    corners = np.array([[0, 0], [1, 0], [0, 1], [1, 1]]) * 2e-4
+    points = (rng.random((16000, 1, 3)) * 0.1 + corners[None, :, :1] * u[:, None] + corners[None, :, 1:] * v[:, None])
+    cloud = cloud_to_msg(points.reshape(-1, 3), np.repeat(normals, 4, axis=0), np.zeros(64000),
+                         np.zeros(64000, dtype=int), Header(frame_id='world'))
+    response = _call(executor, client, GetGraspAffordances.Request(cloud=cloud), timeout=60.0)
+    assert not response.success and response.message.startswith('refused: ') \
+        and 'candidate pairs, more than the 500000' in response.message, response.message
+    assert _call(executor, client, GetGraspAffordances.Request(cloud=_box_cloud())).success
+
+
 def test_a_cloud_in_another_frame_is_refused_naming_both_frames(node_client):
     process, executor, client = node_client
     cloud = _box_cloud(300)

@@ -19,6 +19,8 @@ def test_point_validation():
     zero[2] = 0.0
     assert 'zero normal' in validate_points(points, zero, 10, 100)
     assert '1 km' in validate_points(points * 1e6, normals, 10, 100)
+    # a normal of any finite length is a direction, also one whose squared length overflows
+    assert validate_points(points, normals * 1e200, 10, 100) == ''
 
 
 def test_request_resolution():

@@ -105,8 +105,8 @@ class ModelDatabase:
                    for name in Descriptor.BLOCKS)
 
     def _temperature(self):
-        """Median leave-one-out distance of an entry to its nearest entry of the same label: the distance
-        scale at which the softmax confidence halves."""
+        """Median leave-one-out distance of an entry to its nearest entry of the same label: the softmax's
+        distance scale (a label that distance further than the best weighs 1/e of it)."""
         nearest = []
         for i, entry in enumerate(self.entries):
             same = [self.distance(entry['descriptor'], other['descriptor'])
@@ -151,15 +151,17 @@ class ModelDatabase:
             raise ValueError(f'{path} is not a tactex recognition database')
         if data.get('version') != DATABASE_VERSION:
             raise ValueError(f'{path}: unsupported database version {data.get("version")}')
-        weights = data.get('weights', {})
-        if set(weights) != set(Descriptor.BLOCKS) or not all(
+        weights, entries = data.get('weights', {}), data.get('entries', [])
+        if not isinstance(entries, list):
+            raise ValueError(f'{path}: entries must be a list, got {type(entries).__name__}')
+        if not isinstance(weights, dict) or set(weights) != set(Descriptor.BLOCKS) or not all(
                 isinstance(w, (int, float)) and np.isfinite(w) and w >= 0 for w in weights.values()):
             raise ValueError(f'{path}: weights must give a finite non-negative value for each of '
                              f'{", ".join(Descriptor.BLOCKS)}')
         database = cls(weights=weights)
-        for index, entry in enumerate(data.get('entries', [])):
+        for index, entry in enumerate(entries):
             try:
                 database.add(entry['label'], Descriptor.from_dict(entry['descriptor']), entry.get('source', ''))
-            except (KeyError, TypeError, ValueError) as error:
+            except (AttributeError, KeyError, TypeError, ValueError) as error:
                 raise ValueError(f'{path}: entry {index}: {error}') from None
         return database

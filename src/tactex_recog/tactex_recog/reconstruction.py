@@ -21,13 +21,10 @@ import open3d as o3d
 from scipy.spatial import ConvexHull, QhullError, cKDTree
 import trimesh
 
-from tactex_common.bounds import MAX_COORDINATE
-from tactex_recog.superquadric import SAMPLING_RESOLUTION, sample_surface
+from tactex_common.bounds import MAX_COORDINATE, unit_rows
+from tactex_recog.superquadric import SAMPLING_RESOLUTION, check_spread, sample_surface
 
 MIN_POINTS = 20
-# A touched object spans at least this much [m]; open3d's Poisson kills the process on a set spanning nearly
-# nothing (one place repeated, nanometres, subnormal coordinates) instead of raising.
-MIN_EXTENT = 1e-3
 
 
 @dataclass(frozen=True)
@@ -77,13 +74,11 @@ def check_oriented_points(points, normals, minimum, maximum=None):
         raise ValueError('points or normals contain NaN or infinite values')
     if np.max(np.abs(points)) > MAX_COORDINATE:  # open3d's Poisson crashes the process on coordinates near 1e38
         raise ValueError(f'point coordinates beyond {MAX_COORDINATE:g} m: not metres of a touched object')
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals, length = unit_rows(normals)
     if np.any(length < 1e-9):
         raise ValueError('normals contain zero vectors')
-    extent = float(np.ptp(points, axis=0).max())
-    if not extent >= MIN_EXTENT:
-        raise ValueError(f'points span {extent:.3g} m, less than {MIN_EXTENT:g} m: no surface of a touched object')
-    return points, normals / length
+    check_spread(points, minimum)
+    return points, normals
 
 
 def shape_prior_samples(points, fit, config=PoissonConfig()):

@@ -19,8 +19,14 @@ from scipy.optimize import differential_evolution, least_squares
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
+from tactex_common.bounds import unit_rows
+
 EPSILON_BOUNDS = (0.1, 1.9)
 MIN_POINTS = 11  # one more than the parameters, or least squares is under-determined
+# A touched surface spans at least this much [m] along its longest direction and across it: one place repeated,
+# or points on one line, fit any superquadric with zero error, and open3d's Poisson kills the process on a set
+# spanning nearly nothing instead of raising.
+MIN_SPREAD = 1e-3
 _NORMAL_WEIGHT = 0.002  # metres of radial error that one radian of normal error counts as
 
 
@@ -245,6 +251,20 @@ def _initial_guesses(points, normals, bounds):
     return guesses
 
 
+def check_spread(points, minimum):
+    """Raise ValueError unless the N×3 ``points`` hold at least ``minimum`` distinct points spanning MIN_SPREAD
+    along their principal direction and across it: a surface, not one place or one line."""
+    distinct = np.unique(points, axis=0)
+    if len(distinct) < minimum:
+        raise ValueError(f'need at least {minimum} distinct points, got {len(distinct)} ({len(points)} with repeats)')
+    centred = distinct - distinct.mean(axis=0)
+    spans = np.ptp(centred @ np.linalg.svd(centred, full_matrices=False)[2][:2].T, axis=0)
+    if not spans[0] >= MIN_SPREAD:
+        raise ValueError(f'points span {spans[0]:.3g} m, less than {MIN_SPREAD:g} m: no surface of a touched object')
+    if not spans[1] >= MIN_SPREAD:
+        raise ValueError(f'points lie on a line: {spans[1]:.3g} m across it, less than {MIN_SPREAD:g} m')
+
+
 def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_generations=6, popsize=6,
                      local_starts=3, max_refinements=40):
     """Fit a superquadric to ``points`` (N×3 [m]), optionally using outward unit ``normals`` (N×3).
@@ -267,13 +287,11 @@ def fit_superquadric(points, normals=None, *, seed=0, outlier_scale=None, max_ge
         normals = np.asarray(normals, dtype=float)
         if normals.shape != points.shape or not np.all(np.isfinite(normals)):
             raise ValueError('normals must be finite and of the same shape as points')
-        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        normals, length = unit_rows(normals)
         if np.any(length < 1e-9):
             raise ValueError('normals contain zero vectors')
-        normals = normals / length
+    check_spread(points, MIN_POINTS)
     extent = float(np.max(np.ptp(points, axis=0)))
-    if extent <= 0.0:
-        raise ValueError('points are all identical')
     scale = outlier_scale if outlier_scale is not None else 0.015 * extent
 
     # The global stage starts from the points their neighbours vouch for; the refinement sees every point.

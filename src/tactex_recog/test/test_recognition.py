@@ -53,6 +53,12 @@ def test_load_rejects_bad_files(database, tmp_path):
     (tmp_path / 'broken.json').write_text(json.dumps(data))
     with pytest.raises(ValueError, match='entry 0'):
         ModelDatabase.load(tmp_path / 'broken.json')
+    # the wrong kind of JSON value where a list or a mapping goes: still a ValueError (a node's one-line exit 2)
+    for key, value, message in (('entries', 5, 'entries must be a list'), ('entries', None, 'entries must be a list'),
+                                ('weights', list(data['weights']), 'weights must give'), ('entries', [7], 'entry 0')):
+        (tmp_path / 'shape.json').write_text(json.dumps({**data, key: value}))
+        with pytest.raises(ValueError, match=message):
+            ModelDatabase.load(tmp_path / 'shape.json')
 
 
 def test_empty_database_and_bad_points():

@@ -72,9 +72,20 @@ def test_poisson_rejects_bad_input(rng, synthetic):
     # One place repeated, or a spread of nanometres far out or of subnormal coordinates: open3d's Poisson
     # would kill the process on them, not raise.
     tiny = np.random.default_rng(3).uniform(-1.0, 1.0, (60, 3))
-    for place in (np.zeros((60, 3)), 999.0 + 1e-9 * tiny, 1e-40 * tiny):
+    for place in (999.0 + 1e-9 * tiny, 1e-40 * tiny):
         with pytest.raises(ValueError, match='less than 0.001 m'):
             poisson_surface(place, normals[:60])
+    # Repeats count once: one or two places repeated are not a surface, nor are points on one line (each would
+    # fit a superquadric with no error at all).
+    for places in (np.zeros((60, 3)), np.repeat([[0.0, 0.0, 0.0], [0.001, 0.0, 0.0]], 30, axis=0)):
+        with pytest.raises(ValueError, match=r'need at least 20 distinct points, got [12] \(60 with repeats\)'):
+            poisson_surface(places, normals[:60])
+    line = np.c_[np.linspace(0.0, 0.05, 60), 2.0 * np.linspace(0.0, 0.05, 60), np.zeros(60)]
+    with pytest.raises(ValueError, match='points lie on a line'):
+        poisson_surface(line, normals[:60])
+    # Normals of any finite length are directions, also those whose squared length overflows.
+    assert np.allclose(check_oriented_points(points, 1e200 * normals, 30)[1], normals / np.linalg.norm(
+        normals, axis=1, keepdims=True))
     # Finite but far: open3d's Poisson would kill the process on float32's largest values.
     with pytest.raises(ValueError, match='beyond 1000 m'):
         poisson_surface(points + 3e38, normals)

@@ -71,6 +71,11 @@ def test_fit_rejects_bad_input(rng, synthetic):
         fit_superquadric(points, normals[:-1])
     with pytest.raises(ValueError, match='zero'):
         fit_superquadric(points, np.zeros_like(normals))
+    # a line of points, or a few places repeated, would fit with no error at all
+    with pytest.raises(ValueError, match='line'):
+        fit_superquadric(np.outer(np.linspace(0.0, 0.05, 40), [1.0, 2.0, 0.0]))
+    with pytest.raises(ValueError, match='distinct'):
+        fit_superquadric(np.repeat(points[:2], 20, axis=0))
 
 
 def test_mesh_is_closed_and_matches_the_model(rng, synthetic):
