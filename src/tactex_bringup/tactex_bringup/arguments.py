@@ -91,20 +91,25 @@ def require_free_port(number, option):
 
 
 def require_output_directory(path, option):
-    """Raise ValueError naming ``option`` when ``path`` cannot become a directory: a file, or below a file.
-    Checked before a run, which would otherwise fail only at its end; missing directories are made then."""
+    """Raise ValueError naming ``option`` when ``path`` cannot become a directory this process writes in: a file,
+    below a file, or in or below a directory no file can be created in (permissions, a read-only or virtual file
+    system). Checked before a run, which would otherwise fail only at its end; missing directories are made then."""
     from pathlib import Path
-    _require_directory_below(Path(path), path, option)
+    _require_writable_directory(Path(path), path, option)
 
 
 def require_output_file(path, option):
-    """Raise ValueError naming ``option`` when ``path`` cannot become a file: a directory, or below a file.
-    Checked before a run, which would otherwise fail only at its end; missing directories are made then."""
+    """Raise ValueError naming ``option`` when ``path`` cannot become a file this process writes: a directory, a
+    file it may not write, below a file, or in or below a directory no file can be created in. Checked before a
+    run, which would otherwise fail only at its end; missing directories are made then."""
+    import os
     from pathlib import Path
     target = Path(path)
     if target.is_dir():
         raise ValueError(f'{option} {path}: is a directory')
-    _require_directory_below(target.parent, path, option)
+    _require_writable_directory(target.parent, path, option)
+    if target.exists() and not os.access(target, os.W_OK):
+        raise ValueError(f'{option} {path}: not writable')
 
 
 def write_output_json(path, data, indent=2):
@@ -116,9 +121,15 @@ def write_output_json(path, data, indent=2):
     Path(path).write_text(json.dumps(data, indent=indent), encoding='utf-8')
 
 
-def _require_directory_below(directory, path, option):
-    """Raise ValueError naming ``option`` and ``path`` when ``directory`` exists as a file or lies below one."""
+def _require_writable_directory(directory, path, option):
+    """Raise ValueError naming ``option`` and ``path`` unless ``directory`` is, or lies below, a directory that a
+    file can be created in. Nothing is made: the output may lie in a bag directory the run has yet to create."""
+    import tempfile
     existing = next(candidate for candidate in (directory.absolute(), *directory.absolute().parents)
                     if candidate.exists())
     if not existing.is_dir():
         raise ValueError(f'{option} {path}: {existing} is not a directory')
+    try:
+        tempfile.TemporaryFile(dir=existing).close()  # the one sure test: access() says yes to root on /proc
+    except OSError as error:
+        raise ValueError(f'{option} {path}: cannot write in {existing}: {error.strerror}') from None

@@ -24,6 +24,7 @@ from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StorageP
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import get_types_from_msg
 from rosbags.typesys.base import TypesysError
+import yaml
 import zstandard
 
 from tactex_bringup.bag_io import DECODING_ERRORS, build_typestore, one_line
@@ -40,7 +41,7 @@ def bag_file(path):
     """The single ``.mcap`` file of the bag directory ``path``; raise BagRepairError if there is none or several."""
     path = Path(path)
     if not path.is_dir():
-        raise BagRepairError(f'bag directory not found: {path}')
+        raise BagRepairError(f'{path}: not a directory' if path.exists() else f'bag directory not found: {path}')
     files = sorted(path.glob('*.mcap'))
     if len(files) != 1:
         raise BagRepairError(f'{path}: expected one .mcap file, found {len(files)}')
@@ -76,6 +77,7 @@ def damage(mcap_path):
         counted = Counter()
         for connection in reader.connections:
             counted[connection.topic] += connection.msgcount
+        totals = {'in all': reader.message_count}
         held = Counter(connection.topic for connection, _, _ in reader.messages())  # decodes every chunk
     except DECODING_ERRORS as error:
         return f'{mcap_path.name}: a chunk does not decode ({one_line(error)})'
@@ -83,6 +85,12 @@ def damage(mcap_path):
         reader.close()
     if held != counted:
         return f'metadata.yaml counts {counted.total()} messages, {mcap_path.name} holds {held.total()}'
+    # the totals too, of the bag and of its file: a reader takes them as the message count (rosbags does)
+    information = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    totals.update((f'for {entry.get("path")}', entry.get('message_count')) for entry in information.get('files') or ())
+    for where, total in totals.items():
+        if total != held.total():
+            return f'metadata.yaml counts {total} messages {where}, {mcap_path.name} holds {held.total()}'
     return None
 
 

@@ -209,8 +209,8 @@ def lift_test(bag, trials, seed=0, config=None, top=3, planner=None):
     from tactex_grasp.requests import DEFAULT_MAX_POINTS, DEFAULT_MIN_POINTS, validate_points
     from tactex_sim.hand_description import default_urdf_path
 
+    points, normals, _, _ = require_final_cloud(bag)  # first: a path that is no bag is named so
     summary = read_summary(bag, SCENE_KEYS)
-    points, normals, _, _ = require_final_cloud(bag)
     error = validate_points(points, normals, DEFAULT_MIN_POINTS, DEFAULT_MAX_POINTS)
     if error:
         raise InputError(f'bag {bag}: {error}')

@@ -17,12 +17,11 @@ EXIT_OK, EXIT_USAGE = 0, 2
 
 
 def bag_label(bag):
-    """The object name in the bag's summary.json (text before any '__' variant suffix), or the bag's name."""
-    try:
-        name = read_summary(bag, ('object',))['object']
-    except ValueError:  # no usable summary
-        name = Path(bag).name
-    return str(name).split('__')[0]
+    """The object name in the bag's summary.json (text before any '__' variant suffix), or the bag's name when it
+    has none; ValueError naming the file when it is there but malformed (a wrong label would go unnoticed)."""
+    if not (Path(bag) / 'summary.json').exists():
+        return Path(bag).name.split('__')[0]
+    return str(read_summary(bag, ('object',))['object']).split('__')[0]
 
 
 def register(subparsers):
@@ -33,7 +32,8 @@ def register(subparsers):
     learn = recog_commands.add_parser('learn', help='add the objects of recorded bags to a model database')
     learn.add_argument('bags', nargs='+', metavar='BAG')
     learn.add_argument('--db', required=True, help='database JSON (created when missing)')
-    learn.add_argument('--label', help='label of every bag (default: the object name in its summary.json)')
+    learn.add_argument('--label', help='label of every bag (default: the object name in its summary.json; the '
+                       'bag directory\'s name for a bag without one)')
     learn.set_defaults(handler=learn_handler)
 
     recognize = subparsers.add_parser('recognize', help='recognise the object of a bag')
@@ -77,10 +77,10 @@ def learn_handler(args, console):
         return _fail(str(error))
     for bag in args.bags:
         try:
+            label = args.label or bag_label(bag)
             model, points, _ = _model(bag)
-        except BagError as error:
+        except ValueError as error:  # BagError among them
             return _fail(str(error))
-        label = args.label or bag_label(bag)
         database.add(label, model.descriptor, source=str(bag))
         console.print(f'learned {label} from {bag} ({len(points)} contacts)', markup=False, highlight=False)
     db_path.parent.mkdir(parents=True, exist_ok=True)

@@ -32,6 +32,7 @@ from sensor_msgs.msg import PointCloud2
 import yaml
 
 from tactex_bringup import bag_io, evaluation
+from tactex_bringup.arguments import require_output_file
 from tactex_bringup.placement import object_estimate, start_configuration, StartPlacement, viewpoint_parameters, \
     VIEWPOINT_YAWS
 from tactex_bringup.processes import NodeProcess, sigint_held, stop_all
@@ -41,6 +42,7 @@ from tactex_common.domains import check_domain_id, DomainLease, DomainTaken, ros
 from tactex_common.parameters import declare, refuse_undeclared_overrides
 from tactex_common.qos import LOCKSTEP
 from tactex_common.resend import resend_until_answered
+from tactex_common.stdio import quiet_c_output
 from tactex_field.exploration import MAX_SIM_TIME_BUDGET, STRATEGIES
 from tactex_interfaces.action import Explore
 from tactex_interfaces.msg import ExplorationStatus
@@ -59,6 +61,9 @@ NODES = (  # (node name, module)
 GRAPH_TOPICS = ('joint_states', 'raw_contacts', 'contacts', 'contact_cloud', 'rcp_states', 'rcp_targets',
                 'joint_commands', 'field_sources', 'field_markers', 'exploration_status')
 SERVICES = ('get_grasp_affordances', 'fit_superquadric', 'reconstruct_surface', 'recognize')  # a held graph's
+# The largest object extent a run takes [m]: the field refuses estimates beyond 2 m per axis, and the estimate's
+# size error reaches +50 %; the hand spans about 20 cm.
+MAX_OBJECT_SIZE = 1.0
 GOAL_ENDED = (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_CANCELED, GoalStatus.STATUS_ABORTED)
 RUN_ENVIRONMENT = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'AMENT_PREFIX_PATH')
 
@@ -106,7 +111,8 @@ class ExploreOptions:
         checks = (
             ('sim_time', number(self.sim_time) and 0 < self.sim_time <= MAX_SIM_TIME_BUDGET,
              f'a number of seconds in (0, {MAX_SIM_TIME_BUDGET:g}]'),
-            ('size', self.size is None or (number(self.size) and self.size > 0), 'None or a positive number of metres'),
+            ('size', self.size is None or (number(self.size) and 0 < self.size <= MAX_OBJECT_SIZE),
+             f'None or a number of metres in (0, {MAX_OBJECT_SIZE:g}]'),
             ('seed', integer(self.seed) and 0 <= self.seed < 2**31, 'an integer in [0, 2^31)'),
             ('strategy', self.strategy in STRATEGIES, f'one of {", ".join(STRATEGIES)}'),
             ('viewpoints', integer(self.viewpoints) and 1 <= self.viewpoints <= len(VIEWPOINT_YAWS),
@@ -263,20 +269,30 @@ def check_parameter_sections(path, namespace):
 
     A section applies as rcl matches it against a node's full name: ``/**/field`` or ``/tactex/field`` (a key
     without its leading slash, ``field``, is ``/field``; nested keys join, ``tactex: {field: ...}``), ``*``
-    standing for one name and ``**`` for any number, ``/**`` for every node. A file that is not UTF-8 is refused
-    naming it; one YAML cannot parse is left to rcl, whose message names the line.
+    standing for one name and ``**`` for any number, ``/**`` for every node. A file that is not UTF-8, not YAML
+    or not a mapping of sections is refused naming it (and the line YAML stopped at).
     """
     try:
         sections = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
     except UnicodeDecodeError as error:
         raise ValueError(f'{path}: not a UTF-8 text file ({error.reason} at byte {error.start})') from None
-    except yaml.YAMLError:
-        return
+    except yaml.YAMLError as error:
+        mark = getattr(error, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        raise ValueError(f'{path}: not YAML: {getattr(error, "problem", None) or "unreadable"}{where}') from None
+    if sections is not None and not isinstance(sections, dict):  # an empty file sets nothing
+        raise ValueError(f'{path}: not a parameter file (a mapping of node sections, each with ros__parameters)')
     names = [f"{namespace.rstrip('/')}/{name}" for name in ('orchestrator', *dict(NODES))]
     for key in _section_keys(sections):
         pattern = _section_pattern(key)
         if not any(pattern.fullmatch(name) for name in names):
             raise ValueError(f"{path}: section '{key}' names no node of the graph ({', '.join(names)})")
+
+
+def rcl_message(error):
+    """An RCLError's message on one line, without the C source locations rcl appends (", at /x/parse.c:841")."""
+    text = re.sub(r',? at /\S+\.c:\d+', '', str(error)).removeprefix('failed to initialize rcl: ')
+    return ' '.join(text.split())
 
 
 def _section_keys(tree, prefix=''):
@@ -302,9 +318,14 @@ class Run:
     def __init__(self, options):
         self.options = options
         self.scene = resolve_object(options.object, options.size)
+        if max(self.scene.extents) > MAX_OBJECT_SIZE:
+            raise ValueError(f'object {options.object} spans {max(self.scene.extents):.3g} m, more than the '
+                             f'{MAX_OBJECT_SIZE:g} m a run explores (rescale it with --size / ExploreOptions.size)')
         self.bag_path = Path(options.bag) if options.bag else default_bag_path(self.scene.name, options.seed)
         if self.bag_path.exists():
             raise FileExistsError(f'bag directory already exists: {self.bag_path}')
+        # where the recorder could not make it, one line now and not a failed recorder after the start-up
+        require_output_file(self.bag_path, 'bag directory')
         params_file = Path(options.params_file) if options.params_file else default_params_file()
         if not params_file.is_file():
             raise FileNotFoundError(f'parameter file not found: {params_file}')
@@ -357,11 +378,12 @@ class Run:
         self.context = rclpy.Context()
         # The orchestrator's own parameters (the estimate noise) come from the same file as the nodes'.
         try:
-            rclpy.init(args=['orchestrator', '--ros-args', '--params-file', str(self.params_file)],
-                       context=self.context, domain_id=self.lease.domain_id,
-                       signal_handler_options=SignalHandlerOptions.NO)  # Ctrl-C stays a KeyboardInterrupt here
+            with quiet_c_output():  # rcl logs a failed parse on stderr as well as raising it
+                rclpy.init(args=['orchestrator', '--ros-args', '--params-file', str(self.params_file)],
+                           context=self.context, domain_id=self.lease.domain_id,
+                           signal_handler_options=SignalHandlerOptions.NO)  # Ctrl-C stays a KeyboardInterrupt
         except RCLError as error:
-            raise ValueError(str(error)) from None  # rcl's message names the file and the line
+            raise ValueError(rcl_message(error)) from None  # rcl's message names the file and the line
         try:
             self.monitor = _Monitor(self.context, self.options.namespace)
             refuse_undeclared_overrides(self.monitor.node)

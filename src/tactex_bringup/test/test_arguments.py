@@ -45,6 +45,10 @@ def test_an_output_file_must_be_able_to_exist(tmp_path):
     (tmp_path / 'file').write_text('')
     with pytest.raises(ValueError, match='is not a directory'):
         arguments.require_output_file(tmp_path / 'file' / 'summary.json', '--summary')
+    # where no file can be made (a virtual file system: root may write anywhere else)
+    for place, existing in (('/proc/summary.json', '/proc'), ('/proc/new/summary.json', '/proc')):
+        with pytest.raises(ValueError, match=f'--summary {place}: cannot write in {existing}: '):
+            arguments.require_output_file(place, '--summary')
 
 
 def test_a_report_directory_must_be_able_to_exist(tmp_path):
@@ -55,6 +59,8 @@ def test_a_report_directory_must_be_able_to_exist(tmp_path):
     for taken in (tmp_path / 'file', tmp_path / 'file' / 'report'):
         with pytest.raises(ValueError, match=f'--report {taken}: .*file is not a directory'):
             arguments.require_output_directory(taken, '--report')
+    with pytest.raises(ValueError, match='--report /proc/new/report: cannot write in /proc: '):
+        arguments.require_output_directory('/proc/new/report', '--report')
 
 
 def test_a_run_summary_that_is_missing_broken_or_incomplete_is_named(tmp_path):

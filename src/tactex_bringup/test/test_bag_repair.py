@@ -141,6 +141,9 @@ def test_not_a_bag_is_an_error_naming_it(tmp_path):
         repair_bag(tmp_path / 'missing')
     with pytest.raises(BagRepairError, match='found 0'):
         repair_bag(tmp_path)
+    (tmp_path / 'file.obj').write_text('')
+    with pytest.raises(BagRepairError, match='file.obj: not a directory'):
+        repair_bag(tmp_path / 'file.obj')
 
 
 def bag_copy(bag, tmp_path):
@@ -166,6 +169,20 @@ def test_a_metadata_yaml_counting_other_messages_is_damage(intact_bag, tmp_path)
     result = repair_bag(bag, TYPESTORE)
     assert result['repaired'] and result['damage'] == 'metadata.yaml counts 1201 messages, bag.mcap holds 1200'
     assert topic_counts(bag) == {'/t/chat': 1080, '/t/contacts': 120}
+
+
+def test_a_metadata_yaml_whose_totals_are_wrong_is_damage(intact_bag, tmp_path):
+    for total, where in ((0, 'for bag.mcap'), (1, 'in all')):  # its file's message_count, then the bag's
+        bag, _ = bag_copy(intact_bag, tmp_path)
+        metadata = bag / 'metadata.yaml'
+        text = metadata.read_text()
+        at = [i for i in range(len(text)) if text.startswith('message_count: 1200', i)][total]
+        metadata.write_text(text[:at] + 'message_count: 5' + text[at + len('message_count: 1200'):])
+        result = repair_bag(bag, TYPESTORE)
+        assert result['repaired'] and result['damage'] == f'metadata.yaml counts 5 messages {where}, bag.mcap ' \
+            'holds 1200', result
+        assert topic_counts(bag) == {'/t/chat': 1080, '/t/contacts': 120}
+        shutil.rmtree(bag)
 
 
 def test_a_chunk_that_does_not_decode_is_damage_and_repair_says_where_it_stopped(intact_bag, tmp_path):

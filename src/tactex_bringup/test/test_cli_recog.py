@@ -170,3 +170,15 @@ def test_analyze_names_a_malformed_summary_and_leaves_the_scene_out(bags, tmp_pa
     assert code == 0, errors
     assert f'no scene and coverage curve: {bag / "summary.json"}: {named}' in text
     assert (tmp_path / 'report' / 'analysis.png').is_file() and not (tmp_path / 'report' / 'exploration.png').exists()
+
+
+def test_learn_names_a_malformed_summary_instead_of_taking_the_bag_name_for_the_label(bags, tmp_path):
+    bag = tmp_path / 'sphere-bag'
+    shutil.copytree(bags[('sphere', 1)], bag)
+    for text in ('{"object": ', '{"strategy": "dpf"}'):
+        (bag / 'summary.json').write_text(text)
+        code, _, errors = _run(['recog', 'learn', str(bag), '--db', str(tmp_path / 'db.json')])
+        assert code == 2 and str(bag / 'summary.json') in errors and not (tmp_path / 'db.json').exists(), errors
+    (bag / 'summary.json').unlink()  # no summary at all: the bag's name is the label
+    assert _run(['recog', 'learn', str(bag), '--db', str(tmp_path / 'db.json')])[0] == 0
+    assert [entry['label'] for entry in json.loads((tmp_path / 'db.json').read_text())['entries']] == ['sphere-bag']

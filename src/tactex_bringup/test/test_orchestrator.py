@@ -59,6 +59,25 @@ def test_a_file_that_is_not_text_is_refused_naming_it(tmp_path):
         check_parameter_sections(path, '/tactex')
 
 
+def test_a_file_that_is_not_yaml_or_not_a_mapping_is_refused_in_one_line_naming_it(tmp_path):
+    path = tmp_path / 'params.yaml'
+    for text, message in (('foo: [unclosed\n', "not YAML: expected ',' or ']', but got '<stream end>' at line 2"),
+                          ('- 1\n', 'not a parameter file')):
+        path.write_text(text)
+        with pytest.raises(ValueError, match=re.escape(f'{path}: {message}')):
+            check_parameter_sections(path, '/tactex')
+    path.write_text('')
+    check_parameter_sections(path, '/tactex')  # an empty file sets nothing
+
+
+def test_rcl_s_message_is_one_line_without_its_c_source_locations():
+    error = RuntimeError("failed to initialize rcl: Couldn't parse params file: '--params-file p.yaml'. Error: "
+                         'Sequence should be of same type at line_num 3\n, at /project/src/parse.c:841, at '
+                         '/project/src/rcl/arguments.c:415')
+    assert orchestrator.rcl_message(error) == ("Couldn't parse params file: '--params-file p.yaml'. Error: "
+                                               'Sequence should be of same type at line_num 3')
+
+
 def test_a_held_run_whose_recorder_failed_raises_that_not_the_missing_bag(monkeypatch, tmp_path):
     class RecorderFails:
         def __init__(self, options):
