@@ -197,11 +197,13 @@ def test_receiver_acceptance_and_determinism(tmp_path, run_tactex):
 
 
 def test_a_goal_the_field_refuses_stops_the_cli_with_the_reason(tmp_path, run_tactex):
-    # a 3 m box: its estimate exceeds the field's 2 m limit on object_size_estimate
-    result = run_tactex('explore', '--object', 'box', '--size', '3', '--sim-time', '1', '--bag', str(tmp_path / 'bag'),
-                        '--no-progress', timeout=120)
+    # a field allowed 100 grid sources: the box's estimate needs more
+    params = tmp_path / 'params.yaml'
+    params.write_text('/**/field:\n  ros__parameters:\n    max_grid_sources: 100\n')
+    result = run_tactex('explore', '--object', 'box', '--sim-time', '1', '--bag', str(tmp_path / 'bag'),
+                        '--params-file', str(params), '--no-progress', timeout=120)
     assert result.returncode == 1, result.stdout + result.stderr
-    assert 'refused the Explore goal' in result.stderr and 'object_size_estimate' in result.stderr
+    assert 'refused the Explore goal' in result.stderr and 'max_grid_sources 100' in result.stderr
     assert (tmp_path / 'bag' / 'metadata.yaml').is_file()  # the bag is still finalised
 
 
