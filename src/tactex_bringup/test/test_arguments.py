@@ -85,7 +85,7 @@ def test_domain_ids_outside_what_a_run_may_use_are_refused():
 
 @pytest.mark.parametrize('options, named', [
     ({'sim_time': -1.0}, 'sim_time'), ({'sim_time': float('nan')}, 'sim_time'), ({'sim_time': 1e300}, 'sim_time'),
-    ({'size': 0.0}, 'size'),
+    ({'size': 0.0}, 'size'), ({'size': 3.0}, 'size'),
     ({'seed': 'x'}, 'seed'), ({'seed': 2**31}, 'seed'), ({'strategy': 'foo'}, 'strategy'),
     ({'viewpoints': 5}, 'viewpoints'), ({'namespace': 'tactex'}, 'namespace'), ({'namespace': '/a b'}, 'namespace'),
     ({'discovery_range': 'localhost'}, 'discovery_range'), ({'foxglove_port': 70000}, 'foxglove_port'),
@@ -97,6 +97,17 @@ def test_explore_options_refuse_a_bad_value_naming_it_before_any_node_starts(opt
     from tactex_bringup.orchestrator import ExploreOptions
     with pytest.raises(ValueError, match=named):
         ExploreOptions(**options)
+
+
+def test_a_run_refuses_an_object_beyond_a_metre_and_a_bag_it_could_not_write(tmp_path):
+    import trimesh
+    from tactex_bringup.orchestrator import ExploreOptions, Run
+    mesh = tmp_path / 'wall.obj'
+    trimesh.creation.box((1.5, 0.1, 0.1)).export(mesh)
+    with pytest.raises(ValueError, match='spans 1.5 m, more than the 1 m a run explores'):
+        Run(ExploreOptions(object=str(mesh), bag=str(tmp_path / 'bag')))
+    with pytest.raises(ValueError, match='bag directory /proc/bag: cannot write in /proc'):
+        Run(ExploreOptions(object='box', bag='/proc/bag'))
 
 
 def test_explore_options_take_numbers_of_any_kind_and_keep_plain_ones():
