@@ -16,7 +16,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from action_msgs.msg import GoalStatus
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, PointCloud2
 
 from tactex_common.domains import DomainLease, ros_environment
 from tactex_common.qos import LOCKSTEP
@@ -155,11 +155,12 @@ def test_fuzzed_explore_goals_are_answered_and_the_field_survives(ros, examples)
 def test_a_malformed_contact_is_no_contact_and_the_field_still_answers_the_step(ros):
     from tactex_interfaces.msg import RcpState, RcpStateArray, RcpTargetArray, TactileContactArray
     node, executor = ros
-    field = start('tactex_field.field_node', namespace='/fc')
+    field = start('tactex_field.field_node', ('markers_every', '1'), namespace='/fc')
     try:
         client = ActionClient(node, Explore, '/fc/explore')
-        targets = []
+        targets, sources = [], []
         node.create_subscription(RcpTargetArray, '/fc/rcp_targets', targets.append, LOCKSTEP)
+        node.create_subscription(PointCloud2, '/fc/field_sources', sources.append, LOCKSTEP)
         goal = Explore.Goal(sim_time_budget=10.0, strategy='dpf')
         goal.object_pose_estimate.position.z = 0.25
         goal.object_pose_estimate.orientation.w = 1.0
@@ -182,14 +183,24 @@ def test_a_malformed_contact_is_no_contact_and_the_field_still_answers_the_step(
                                        position=[2e3, 0.0, 0.3, 0.0, 0.0, 0.3, 0.1, 0.0, 0.3],
                                        normal=[0.0, 0.0, 1.0, math.nan, 0.0, 1.0, 0.0, 0.0, 1.0],
                                        force=[1.0, 1.0, 1.0])
-        node.create_publisher(RcpStateArray, '/fc/rcp_states', LOCKSTEP).publish(states)
-        node.create_publisher(TactileContactArray, '/fc/contacts', LOCKSTEP).publish(contacts)
+        states_pub = node.create_publisher(RcpStateArray, '/fc/rcp_states', LOCKSTEP)
+        contacts_pub = node.create_publisher(TactileContactArray, '/fc/contacts', LOCKSTEP)
+        states_pub.publish(states)
+        contacts_pub.publish(contacts)
         deadline = time.monotonic() + 20.0
-        while not targets and time.monotonic() < deadline:
+        while not (targets and sources) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         assert targets, f'the step was not answered: {output_of(field)}'
         assert [target.name for target in targets[0].targets] == names
         assert '2 contacts with non-finite positions' in output_of(field)
+        assert sources, 'markers_every 1 published no field_sources at the first step'
+        # The same step again: not answered a second time (time runs forward only)
+        states_pub.publish(states)
+        contacts_pub.publish(contacts)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert len(targets) == 1 and 'not after the last answered' in output_of(field)
         # No further step comes: the cancel still ends the run.
         wait(executor, handle.cancel_goal_async(), 'the cancel')
         ended = wait(executor, handle.get_result_async(), 'the canceled result', timeout=10.0)
@@ -332,11 +343,17 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.05)
 
+        twice = names + names[:1]
         for bad in (JointState(name=names, position=[0.0] * (len(names) - 1), velocity=[0.0] * len(names)),
                     JointState(name=names, position=[math.nan] * len(names), velocity=[0.0] * len(names)),
-                    JointState(name=['no_such_joint'], position=[0.0], velocity=[0.0])):
+                    JointState(name=['no_such_joint'], position=[0.0], velocity=[0.0]),
+                    JointState(name=twice, position=[0.0] * len(twice), velocity=[0.0] * len(twice))):
             joints.publish(bad)
         targets.publish(RcpTargetArray(targets=[RcpTarget(name='nowhere')]))  # before any state: dropped
+        # a step before sim time began: dropped, not a crash (the noise generator takes no negative seed)
+        early = RawContactArray()
+        early.header.stamp.sec = -1
+        raw.publish(early)
         # an unknown sensor, a NaN force, a zero orientation quaternion and a point 1e306 m away (each dropped
         # alone), then arrays that do not fit (the whole step dropped)
         raw.publish(RawContactArray(sensor_id=[999, 0, 1, 2], sensor=['x'] * 4, sensor_position=[0.0] * 12,
@@ -346,19 +363,35 @@ def test_malformed_states_contacts_and_targets_are_dropped_by_vmc_and_tactile(ro
         short = RawContactArray(sensor_id=[0], sensor=['x'], normal_force=[5.0])
         short.header.stamp.nanosec = 40_000_000
         raw.publish(short)
+        # a step far ahead of the loop: dropped, or every real step after it would be taken for a stale one
+        ahead = RawContactArray()
+        ahead.header.stamp.sec = 1000
+        raw.publish(ahead)
+        # the next real step, its one contact pressing with a negative force: answered, without that contact
+        pulled = RawContactArray(sensor_id=[0], sensor=['x'], sensor_position=[0.0] * 3,
+                                 sensor_orientation=[0.0, 0.0, 0.0, 1.0], position_on_sensor=[0.0] * 3,
+                                 position_on_object=[0.0] * 3, normal_on_object=[0.0, 0.0, 1.0], normal_force=[-5.0])
+        pulled.header.stamp.nanosec = 80_000_000
+        raw.publish(pulled)
         spin(2.0)
         assert vmc.poll() is None and tactile.poll() is None
         assert states == [] and commands == []
-        # both steps answered, neither with a contact
-        assert len(contacts) == 2 and not any(any(step.in_contact) for step in contacts)
+        # the three real steps answered, none with a contact
+        assert [step.header.stamp.nanosec for step in contacts] == [0, 40_000_000, 80_000_000]
+        assert not any(any(step.in_contact) for step in contacts)
         joints.publish(JointState(name=names, position=[0.0] * len(names), velocity=[0.0] * len(names)))
         spin(2.0)
         assert len(states) == 1  # a good state is answered
-        nan_target = RcpTarget(name=states[0].rcps[0].name)
-        nan_target.velocity.x = math.nan
-        targets.publish(RcpTargetArray(targets=[nan_target]))
+        stamp = states[0].header.stamp
+        nan_target, huge_target = RcpTarget(name=states[0].rcps[0].name), RcpTarget(name=states[0].rcps[0].name)
+        nan_target.velocity.x, huge_target.velocity.x = math.nan, 1e200  # a huge one would make NaN commands
+        for bad in (RcpTargetArray(targets=[nan_target]), RcpTargetArray(targets=[huge_target]),
+                    RcpTargetArray(targets=[RcpTarget(name=huge_target.name)] * 2), RcpTargetArray(mode=7)):
+            bad.header.stamp = stamp
+            targets.publish(bad)
         spin(1.0)
         assert commands == [] and vmc.poll() is None
+        assert 'unknown mode 7' in output_of(vmc)
     finally:
         executor.remove_node(node)
         node.destroy_node()

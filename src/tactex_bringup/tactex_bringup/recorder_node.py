@@ -154,12 +154,18 @@ class Recorder(Node):
         """Write every message received since the last call in the order they arrived; return how many.
 
         Each is stamped as `ros2 bag record --use-sim-time` does: with use_sim_time the sim time of the last
-        /clock received before it, else its reception time (system clock).
+        /clock received before it (a /clock before the epoch does not count), else its reception time (system
+        clock).
         """
         received = self._take_received()
         for received_ns, topic, data, record in received:
             if topic == CLOCK_TOPIC and self._sim_time:
-                self._sim_time_ns = _clock_ns(data)
+                clock_ns = _clock_ns(data)
+                if clock_ns >= 0:
+                    self._sim_time_ns = clock_ns
+                else:  # before the epoch: no log time a bag can hold (the clock message itself is still kept)
+                    self.get_logger().warn(f'a /clock of {clock_ns * 1e-9:.3f} s: its messages keep the last '
+                                           'time', throttle_duration_sec=2.0)
             if not record:
                 continue
             time_ns = self._sim_time_ns if self._sim_time else received_ns

@@ -189,3 +189,21 @@ def test_recorder_stamps_with_sim_time(node, tmp_path, prefixes):
     assert [stamp for topic, _, stamp, _ in messages if topic == f'{NS}/chat'] == [5_000_000_250] * N
     clock_stamps = {stamp for topic, _, stamp, _ in messages if topic == '/clock'}
     assert clock_stamps == (set() if prefixes == f'[{NS}]' else {5_000_000_250})
+
+
+def test_a_clock_before_the_epoch_does_not_move_the_log_time_and_is_still_recorded():
+    """A negative log time would fail the bag's write and its close: the bag would stay unfinalised."""
+    warnings = []
+    topics = {'/clock': _Queue([(serialize_message(Clock(clock=Time(sec=1))), {'received_timestamp': 10}),
+                                (serialize_message(Clock(clock=Time(sec=-1))), {'received_timestamp': 20})]),
+              f'{NS}/a': _Queue([(b'after it', {'received_timestamp': 30})])}
+    written = []
+    logger = SimpleNamespace(warn=lambda text, **_: warnings.append(text))
+    recorder = SimpleNamespace(_subscriptions_by_topic=topics, _clock_timing=None, _sim_time=True, _sim_time_ns=0,
+                               _mirror=None, get_logger=lambda: logger,
+                               _bag=SimpleNamespace(write=lambda topic, ns, raw: written.append((topic, ns, raw))))
+    recorder._take_received = lambda: Recorder._take_received(recorder)
+    Recorder._write_received(recorder)
+    assert [(topic, ns) for topic, ns, _ in written] == [('/clock', 1_000_000_000), ('/clock', 1_000_000_000),
+                                                         (f'{NS}/a', 1_000_000_000)]
+    assert warnings and '-1.000 s' in warnings[0]

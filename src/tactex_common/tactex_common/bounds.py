@@ -6,6 +6,9 @@ import numpy as np
 # input, and huge ones overflow what the nodes compute from them (the field's squared distances, the point set's
 # hash cells, open3d's Poisson reconstruction).
 MAX_COORDINATE = 1e3
+# No point of the hand moves faster [m/s]; finite velocities beyond it are bad input, and huge ones overflow the
+# controller's squared velocities into NaN joint commands.
+MAX_SPEED = 1e3
 # A unit vector or quaternion further than this from unit length is malformed (PyBullet's are unit to 1e-15).
 UNIT_TOLERANCE = 1e-3
 

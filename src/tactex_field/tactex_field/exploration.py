@@ -215,10 +215,13 @@ class Exploration:
 
     def _narrow_radii(self):
         """Scale the explored and deletion radii by ``viewpoint_radius_scale``, not below the spacing of the
-        repulsive sources (the resolution the contact set is kept at)."""
+        repulsive sources (the resolution the contact set is kept at); a radius already below it stays."""
         c, scale = self.field.config, self.config.viewpoint_radius_scale
-        self.field.config = replace(c, explored_radius=max(c.explored_radius * scale, c.repulsive_spacing),
-                                    deletion_radius=max(c.deletion_radius * scale, c.repulsive_spacing))
+
+        def narrowed(radius):
+            return max(radius * scale, min(radius, c.repulsive_spacing))
+        self.field.config = replace(c, explored_radius=narrowed(c.explored_radius),
+                                    deletion_radius=narrowed(c.deletion_radius))
 
     def _grow_grid(self, contacts):
         """Extend the grid where new contacts come close to its box; new points within the explored radius of a

@@ -81,17 +81,22 @@ RECONFIGURATION_DESCRIPTIONS = {
     'large_timeout': 'Longest leg (joint-space move) of a large reconfiguration [s].',
     'rest_speed': 'A leg of a large reconfiguration ends when every RCP is slower than this [m/s] ...',
     'min_leg_time': '... and it has lasted this long [s].',
-    'stall_window': 'With viewpoints: a large reconfiguration when fewer than stall_contacts new contacts came '
-                    'in this long [s] (0: never).',
+    'stall_window': 'With viewpoints: a large reconfiguration when stall_contacts new contacts have not come in '
+                    'within this long since the window began; it begins again at each stall_contacts contacts '
+                    '(0: never) [s].',
     'stall_contacts': 'See stall_window.',
 }
 
 
 # Ranges of the numeric fields that [0, 1000] would let break the run: no motion, a division by zero, a
-# triangulation every step, a target coverage above 1, radii growing at each viewpoint change.
+# triangulation more often than every fifth control step (each one costs several steps' time), a target coverage
+# above 1, radii growing at each viewpoint change, a ball of no size.
 BOUNDS = {'grid_spacing': (0.001, 1.0), 'softening': (1e-4, 1.0), 'gain': (1e-9, 1.0), 'max_speed': (0.001, 10.0),
-          'refine_period': (0.04, 1000.0), 'coverage_radius': (0.001, 1.0), 'coverage_target': (0.0, 1.0),
-          'viewpoint_radius_scale': (0.01, 1.0), 'random_target_timeout': (0.04, 1000.0)}
+          'refine_period': (0.2, 1000.0), 'coverage_radius': (0.001, 1.0), 'coverage_target': (0.0, 1.0),
+          'viewpoint_radius_scale': (0.01, 1.0), 'random_target_timeout': (0.04, 1000.0),
+          'pivot_radii': (1e-4, 1.0)}
+# Steps of one lockstep topic kept while the other's message for them has not come (the topics' QoS depth).
+MAX_PENDING_STEPS = 200
 
 
 def declare_dataclass(node, cls, descriptions, prefix=''):
@@ -150,7 +155,7 @@ class FieldNode(Node):
                                       'field_markers.', minimum=1, maximum=100000)
         self._max_grid_sources = declare(self, 'max_grid_sources', 200_000, 'Goals whose estimate needs more grid '
                                          'sources are refused (memory and time of each step).',
-                                         minimum=1, maximum=10_000_000)
+                                         minimum=1, maximum=2_000_000)
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
         cancel_poll_period = declare(self, 'cancel_poll_period', 0.2, 'Wall seconds between looks at a cancel '
                                      'request while no step arrives (a stalled loop); else each step looks.',
@@ -158,6 +163,7 @@ class FieldNode(Node):
 
         self._states = {}
         self._contacts = {}
+        self._answered_ns = None  # the stamp of the last step answered with targets
         self._latest_stamp_ns = 0   # of the newest step whose inputs have both arrived
         self._run = None
         self._goal = None
@@ -178,11 +184,13 @@ class FieldNode(Node):
     def _on_states(self, msg):
         values = np.array([(r.position.x, r.position.y, r.position.z, r.velocity.x, r.velocity.y, r.velocity.z)
                            for r in msg.rcps], dtype=float).reshape(-1, 6)
-        if not np.all(np.isfinite(values)) or np.any(np.abs(values[:, :3]) > MAX_COORDINATE):
-            self.get_logger().warn(f'dropping rcp_states with non-finite values or positions beyond '
-                                   f'{MAX_COORDINATE:g} m', throttle_duration_sec=2.0)
+        names = [r.name for r in msg.rcps]
+        if not np.all(np.isfinite(values)) or np.any(np.abs(values[:, :3]) > MAX_COORDINATE) \
+                or len(set(names)) != len(names):
+            self.get_logger().warn(f'dropping rcp_states with non-finite values, positions beyond '
+                                   f'{MAX_COORDINATE:g} m or an RCP named twice', throttle_duration_sec=2.0)
             return
-        self._states[ns_from_time(msg.header.stamp)] = (msg.header.stamp, [r.name for r in msg.rcps], values)
+        self._states[ns_from_time(msg.header.stamp)] = (msg.header.stamp, names, values)
         self._advance()
 
     def _on_contacts(self, msg):
@@ -208,7 +216,12 @@ class FieldNode(Node):
         self._advance()
 
     def _advance(self):
-        """Process the newest step whose states and contacts have both arrived, if a run is active."""
+        """Process the newest step whose states and contacts have both arrived, if a run is active. A step no
+        newer than the last one answered (a repeat, or a message from the past) is dropped: time only runs
+        forward for the run's observer, refinement and budget."""
+        for pending in (self._states, self._contacts):  # one topic without the other: keep what a step may need
+            for stale in sorted(pending)[:-MAX_PENDING_STEPS]:
+                del pending[stale]
         complete = sorted(set(self._states) & set(self._contacts))
         if not complete:
             return
@@ -217,9 +230,15 @@ class FieldNode(Node):
             del self._states[stale]
         for stale in [s for s in self._contacts if s < stamp_ns]:
             del self._contacts[stale]
+        if self._answered_ns is not None and stamp_ns <= self._answered_ns:
+            self.get_logger().warn(f'dropping step {stamp_ns * 1e-9:.3f} s: not after the last answered '
+                                   f'({self._answered_ns * 1e-9:.3f} s)', throttle_duration_sec=2.0)
+            del self._states[stamp_ns], self._contacts[stamp_ns]
+            return
         if self._run is None:
             return
         if self._step(stamp_ns, self._states[stamp_ns], self._contacts[stamp_ns]):
+            self._answered_ns = stamp_ns
             del self._states[stamp_ns], self._contacts[stamp_ns]
 
     def _step(self, stamp_ns, states, contacts):
@@ -257,7 +276,7 @@ class FieldNode(Node):
                 attractive_sources=len(run.field.attractive),
                 small_reconfigurations=len(run.observer.small_times),
                 large_reconfigurations=len(run.observer.large_times)))
-        if run.steps % self._markers_every == 1:
+        if (run.steps - 1) % self._markers_every == 0:  # the first step's, then every markers_every
             self._publish_markers(header)
         return True
 
@@ -279,7 +298,7 @@ class FieldNode(Node):
         if not error and self._run is not None:
             error = 'an exploration is already running'
         if not error:
-            error = self._grid_size_error(size)
+            error = self._grid_size_error(size, strategy)
         if error:
             self.get_logger().warn(f'rejecting Explore goal: {error}')
             self._end_goal(goal_handle, 'abort', Explore.Result(success=False, message=error))
@@ -303,9 +322,10 @@ class FieldNode(Node):
         getattr(goal_handle, terminal)()
         return result
 
-    def _grid_size_error(self, size):
-        # counted with the box grown by growth_limit on every face, the most grid_growth can add
-        grown = self._exploration.growth_limit if self._exploration.grid_growth else 0.0
+    def _grid_size_error(self, size, strategy):
+        # counted with the box grown by growth_limit on every face, the most grid_growth (dpf+refine) can add
+        grows = strategy == 'dpf+refine' and self._exploration.grid_growth
+        grown = self._exploration.growth_limit if grows else 0.0
         cells = np.prod(SourceGrid.counts(size, self._config.grid_spacing, self._config.grid_margin + grown))
         return '' if cells <= self._max_grid_sources else (
             f'the estimate needs up to {int(cells)} grid sources (max_grid_sources {self._max_grid_sources}); '

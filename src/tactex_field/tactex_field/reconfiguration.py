@@ -10,11 +10,13 @@ reconfiguration* drives the joints back to a start configuration (joint space).
 Beyond the paper, when the observer is built with ``change_viewpoint``: a large reconfiguration moves the
 hand on to the next of several start configurations around the object (*viewpoints*, numbered from 0, the
 initial one) instead of back to the same one: first back to the current viewpoint (the way out, as in the
-paper), then to the next (a move above the object). And a *stalled* exploration, fewer than
-``stall_contacts`` new contacts within ``stall_window`` seconds, also starts one: the hand keeps revisiting
-what it knows while sources it cannot reach from here remain. Each leg of a large reconfiguration ends when
-the hand has come to rest (every RCP slower than ``rest_speed`` after at least ``min_leg_time``) or after
-``large_timeout``.
+paper), then to the next (a move above the object). And a *stalled* exploration also starts one: the hand
+keeps revisiting what it knows while sources it cannot reach from here remain. The test is a window that
+restarts each time ``stall_contacts`` new contacts have come in since it began (and when a large
+reconfiguration ends): when ``stall_window`` seconds pass without that, the exploration has stalled. (Not a
+sliding window: contacts trickling in more slowly than ``stall_contacts`` per window hold off a stall until the
+window ends.) Each leg of a large reconfiguration ends when the hand has come to rest (every RCP slower than
+``rest_speed`` after at least ``min_leg_time``) or after ``large_timeout``.
 """
 
 from dataclasses import dataclass

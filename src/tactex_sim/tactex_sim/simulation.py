@@ -85,6 +85,21 @@ def object_collision_is_concave(mesh_path, mode):
     return not (mesh.is_watertight and mesh.convex_hull.volume <= 1.005 * abs(mesh.volume))
 
 
+def single_shape_mesh(mesh_path, directory):
+    """Path of the mesh as one shape: an OBJ file of several ('o'/'g' statements) merged into one, written to
+    ``directory``; any other file itself. Bullet makes each shape of an OBJ a body part of its own (a hull each
+    when convex), so a box exported face by face would collide as six flat hulls, not one solid."""
+    if Path(mesh_path).suffix.lower() != '.obj':
+        return str(mesh_path)
+    with open(mesh_path, errors='replace') as lines:
+        shapes = sum(1 for line in lines if line.startswith(('o ', 'g ')))
+    if shapes <= 1:
+        return str(mesh_path)
+    path = Path(directory) / f'{Path(mesh_path).stem}-merged.obj'
+    trimesh.load(mesh_path, force='mesh').export(path)
+    return str(path)
+
+
 def decimated_mesh(mesh_path, faces, directory):
     """Path of the mesh decimated to ``faces`` triangles (quadric error, open3d), written to ``directory``;
     the mesh itself when it has no more than that or ``faces`` is 0."""
@@ -98,9 +113,8 @@ def decimated_mesh(mesh_path, faces, directory):
 
 def collision_surface(mesh_path, scale, position, orientation_xyzw, concave):
     """An open3d RaycastingScene of the object's collision surface in the world frame: the (decimated) triangle
-    mesh at ``mesh_path`` when ``concave``, else its convex hull, as Bullet collides it. Bullet takes one hull per
-    shape of an OBJ file ('o'/'g'), this the hull of the whole file: the same for the built-in objects (one shape
-    each), but an OBJ of several shapes forced to 'convex' needs ``contact_surface_tolerance`` 0."""
+    mesh at ``mesh_path`` when ``concave``, else its convex hull, as Bullet collides it (one shape:
+    ``single_shape_mesh``)."""
     mesh = trimesh.load(mesh_path, force='mesh')
     mesh.apply_scale(scale)
     if not concave:
@@ -130,8 +144,9 @@ class HandSimulation:
         self.config = config
         concave = object_collision_is_concave(object_mesh, config.object_collision)
         self._collision_dir = tempfile.TemporaryDirectory(prefix='tactex-collision-')
-        collision_mesh = (decimated_mesh(object_mesh, config.collision_faces, self._collision_dir.name) if concave
-                          else object_mesh)
+        collision_mesh = single_shape_mesh(object_mesh, self._collision_dir.name)
+        if concave:
+            collision_mesh = decimated_mesh(collision_mesh, config.collision_faces, self._collision_dir.name)
         self._surface = (collision_surface(collision_mesh, object_scale, object_position, object_orientation, concave)
                          if config.contact_surface_tolerance > 0 else None)
         self._client = BulletClient(connection_mode=pybullet.DIRECT)
@@ -241,7 +256,7 @@ class HandSimulation:
 def command_velocities(stamp_ns, expected_ns, names, velocities, joint_index):
     """(velocities in joint order, '') of a joint_commands message the world accepts, or (None, why it is dropped):
     it must be stamped with the step the world waits for (``expected_ns``), carry one finite velocity per name,
-    and name only joints of ``joint_index`` (name -> index)."""
+    and name only joints of ``joint_index`` (name -> index), each once."""
     if stamp_ns != expected_ns:
         return None, (f'dropping joint_commands stamped {stamp_ns / 1e9:.3f} s; waiting for step '
                       f'{expected_ns / 1e9:.3f} s')
@@ -250,6 +265,8 @@ def command_velocities(stamp_ns, expected_ns, names, velocities, joint_index):
     unknown = [n for n in names if n not in joint_index]
     if unknown:
         return None, f'dropping joint_commands with unknown joints {unknown[:3]}'
+    if len(set(names)) != len(names):
+        return None, 'dropping joint_commands that name a joint twice'
     ordered = np.zeros(len(joint_index))
     ordered[[joint_index[n] for n in names]] = velocities
     return ordered, ''

@@ -17,6 +17,9 @@ from tactex_sim.sensor_model import POINT_FILTERS, OrientedPointSet, read_sensor
 
 # The raw contacts' positions: one beyond MAX_COORDINATE is no contact of the hand.
 POSITION_FIELDS = ('sensor_position', 'position_on_sensor', 'position_on_object')
+# A normal force beyond this [N] is no contact of the hand either (its motors hold a few newtons); negative ones
+# are none at all. Both would skew the force-weighted contact location.
+MAX_FORCE = 1e4
 
 
 class TactileNode(Node):
@@ -43,6 +46,10 @@ class TactileNode(Node):
         self._cloud_period_ns = round(1e9 * declare(self, 'cloud_publish_period', 0.5,
                                                      'Sim time between contact_cloud messages [s].',
                                                      minimum=0.0, maximum=3600.0))
+        self._max_step_ns = round(1e9 * declare(self, 'max_step', 5.0, 'A raw_contacts stamped more than this '
+                                                'sim time after the last step answered is off the lockstep and '
+                                                'dropped; above the sim\'s control period (40 ms, at most 2 s) [s].',
+                                                minimum=0.04, maximum=3600.0))
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
         if self._normal_source not in ('sensor', 'true'):
             raise ValueError(f"parameter 'normal_source' must be 'sensor' or 'true', got '{self._normal_source}'")
@@ -68,6 +75,12 @@ class TactileNode(Node):
         stamp_ns = ns_from_time(msg.header.stamp)
         if self._last_stamp is not None and stamp_ns <= ns_from_time(self._last_stamp):
             return  # a repeated or stale step (e.g. transient-local history after a restart)
+        if stamp_ns < 0 or (self._last_stamp is not None and stamp_ns - ns_from_time(self._last_stamp)
+                            > self._max_step_ns):
+            # answered, it would become the last step and every real one after it stale: the loop would stall
+            self.get_logger().warn(f'dropping raw_contacts stamped {stamp_ns * 1e-9:.3f} s: before the start of sim '
+                                   'time or further ahead of the last step than max_step', throttle_duration_sec=2.0)
+            return
         try:
             sensor_ids, arrays = raw_contacts_from_msg(msg)
         except ValueError as error:  # the step is still answered, as one without contacts
@@ -76,7 +89,8 @@ class TactileNode(Node):
             sensor_ids, arrays = raw_contacts_from_msg(RawContactArray())
         valid = (np.all(np.isfinite(np.hstack(list(arrays.values()))), axis=1) & (sensor_ids < len(self._sensors))
                  & (np.abs(np.linalg.norm(arrays['sensor_orientation'], axis=1) - 1.0) < UNIT_TOLERANCE)
-                 & np.all(np.abs(np.hstack([arrays[name] for name in POSITION_FIELDS])) < MAX_COORDINATE, axis=1))
+                 & np.all(np.abs(np.hstack([arrays[name] for name in POSITION_FIELDS])) < MAX_COORDINATE, axis=1)
+                 & (arrays['normal_force'][:, 0] >= 0.0) & (arrays['normal_force'][:, 0] <= MAX_FORCE))
         for sensor_id in sensor_ids[~valid]:
             self.get_logger().warn(f'dropping a malformed raw contact of sensor {sensor_id}', throttle_duration_sec=2.0)
         contacts = {name: values[valid] for name, values in arrays.items()}

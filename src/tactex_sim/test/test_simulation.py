@@ -5,14 +5,15 @@ from pathlib import Path
 import xml.etree.ElementTree as ET
 
 import numpy as np
+import pybullet
 import pytest
 import trimesh
 
 from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
 from tactex_sim.sensor_model import read_sensors, sensors_from_urdf
-from tactex_sim.simulation import (HandSimulation, Lockstep, PhysicsConfig, collision_surface, decimated_mesh,
-                                   object_collision_is_concave)
+from tactex_sim.simulation import (HandSimulation, Lockstep, PhysicsConfig, collision_surface, command_velocities,
+                                   decimated_mesh, object_collision_is_concave)
 
 
 def test_auto_collision_takes_the_hull_of_a_convex_mesh_and_the_triangles_of_a_concave_one():
@@ -21,6 +22,35 @@ def test_auto_collision_takes_the_hull_of_a_convex_mesh_and_the_triangles_of_a_c
     assert object_collision_is_concave(resolve_object('receiver').mesh_path, 'auto')
     assert object_collision_is_concave(resolve_object('box').mesh_path, 'concave')
     assert not object_collision_is_concave(resolve_object('receiver').mesh_path, 'convex')
+
+
+def test_an_obj_of_several_shapes_collides_as_one_solid(tmp_path):
+    # a box written face by face, one 'g' group each (as some exporters do): Bullet would make six flat hulls
+    box = trimesh.creation.box((0.08, 0.06, 0.05))
+    lines = [f'v {x} {y} {z}' for x, y, z in box.vertices]
+    for side in range(6):
+        lines.append(f'g side{side}')
+        lines += [f'f {a + 1} {b + 1} {c + 1}' for a, b, c in box.faces[2 * side:2 * side + 2]]
+    path = tmp_path / 'sides.obj'
+    path.write_text('\n'.join(lines) + '\n')
+    assert not object_collision_is_concave(path, 'auto')
+    sim = HandSimulation(default_urdf_path(), str(path), 1.0, (0.0, 0.0, 0.25), (0.0, 0.0, 0.0, 1.0), {})
+    try:
+        client = sim._client
+        probe = client.createMultiBody(0.0, client.createCollisionShape(pybullet.GEOM_SPHERE, radius=0.001),
+                                       basePosition=(0.0, 0.0, 0.25))
+        inside = client.getClosestPoints(probe, sim.object, 0.1)
+        assert len(client.getCollisionShapeData(sim.object, -1)) == 1
+        assert min(point[8] for point in inside) < -0.02  # the probe at the centre is deep inside the solid
+    finally:
+        sim.close()
+
+
+def test_a_command_naming_a_joint_twice_is_dropped():
+    index = {'a': 0, 'b': 1}
+    assert command_velocities(0, 0, ['a', 'b'], [1.0, 2.0], index)[0].tolist() == [1.0, 2.0]
+    assert command_velocities(0, 0, ['a', 'a'], [1.0, -5.0], index) == (None, 'dropping joint_commands that name '
+                                                                        'a joint twice')
 
 
 def test_an_unknown_collision_mode_is_named():

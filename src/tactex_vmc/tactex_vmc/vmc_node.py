@@ -5,6 +5,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 
+from tactex_common.bounds import MAX_SPEED
 from tactex_common.conversions import ns_from_time, point, vector3, xyz
 from tactex_common.node_main import run_node
 from tactex_common.parameters import declare
@@ -25,8 +26,9 @@ class VmcNode(Node):
                                                         'ring_tip_sensor', 'little_tip_sensor', 'palm_sensor'],
                                    'URDF frames used as robot control points.')
         self._config = VmcConfig(
-            limit_margin=declare(self, 'limit_margin', 0.02, 'Joints this close to a limit stop moving toward it.',
-                                 minimum=0.0, maximum=1.0),
+            limit_margin=declare(self, 'limit_margin', 0.02, 'Joints this close to a limit stop moving toward it '
+                                 '[rad or m] (the finger joints span 1.6-2 rad: a margin of half would hold them).',
+                                 minimum=0.0, maximum=0.2),
             velocity_scale=declare(self, 'velocity_scale', 1.0, 'Fraction of the URDF velocity limits used '
                                    '(0 would hold every joint still).', minimum=0.01, maximum=1.0))
         self._home_gain = declare(self, 'home_gain', 2.0, 'Gain of the joint-space return home [1/s] (0 would '
@@ -63,8 +65,9 @@ class VmcNode(Node):
         except ValueError as error:
             self.get_logger().warn(f'dropping joint_states: {error}', throttle_duration_sec=2.0)
             return
-        if len(set(order.tolist())) != len(k.joint_names):
-            self.get_logger().warn('dropping joint_states that do not cover every joint', throttle_duration_sec=2.0)
+        if len(set(order.tolist())) != len(k.joint_names) or len(order) != len(k.joint_names):
+            self.get_logger().warn('dropping joint_states that do not name every joint exactly once',
+                                   throttle_duration_sec=2.0)
             return
         q = np.zeros(len(k.joint_names))
         qdot = np.zeros(len(k.joint_names))
@@ -87,9 +90,12 @@ class VmcNode(Node):
         targets = {t.name: xyz(t.velocity) for t in msg.targets}
         unknown = sorted(set(targets) - set(self._rcp_frames))
         values = np.array([targets.get(n, np.zeros(3)) for n in self._rcp_frames])
-        if unknown or not np.all(np.isfinite(values)):
-            self.get_logger().warn(f'dropping rcp_targets: unknown RCPs {unknown} or non-finite velocities',
-                                   throttle_duration_sec=2.0)
+        if unknown or len(targets) != len(msg.targets) or not np.all(np.abs(values) <= MAX_SPEED):  # NaN too
+            self.get_logger().warn(f'dropping rcp_targets: unknown RCPs {unknown}, an RCP named twice, or '
+                                   f'velocities not finite or beyond {MAX_SPEED:g} m/s', throttle_duration_sec=2.0)
+            return
+        if msg.mode not in (RcpTargetArray.FIELD, RcpTargetArray.HOME):
+            self.get_logger().warn(f'dropping rcp_targets of unknown mode {msg.mode}', throttle_duration_sec=2.0)
             return
         stamp, q, jacobians = self._state
         k = self._kinematics
