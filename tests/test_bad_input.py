@@ -284,8 +284,10 @@ def test_malformed_joint_commands_are_dropped_and_the_sim_holds_its_step(ros):
     ('tactex_field.field_node', 'default_strategy', 'teleport'),
     ('tactex_field.field_node', 'refine_method', 'delaunay'),
     ('tactex_field.field_node', 'pivot_radii', '[0.0]'),
+    ('tactex_field.field_node', 'rcp_names', "['palm_sensor', 'palm_sensor']"),  # the vmc would drop every target
     ('tactex_sim.tactile_node', 'normal_source', 'guess'),
     ('tactex_vmc.vmc_node', 'velocity_scale', '7.0'),
+    ('tactex_vmc.vmc_node', 'rcp_frames', "['palm_sensor', 'palm_sensor']"),
     ('tactex_grasp.grasp_node', 'min_points', '300000'),       # in range, but above max_points
     ('tactex_recog.recog_node', 'min_points', '60000'),
 ])

@@ -107,9 +107,11 @@ def require_output_file(path, option):
     target = Path(path)
     if target.is_dir():
         raise ValueError(f'{option} {path}: is a directory')
+    if target.exists():  # written in place: its own permission counts, not its directory's (/dev/null)
+        if not os.access(target, os.W_OK):
+            raise ValueError(f'{option} {path}: not writable')
+        return
     _require_writable_directory(target.parent, path, option)
-    if target.exists() and not os.access(target, os.W_OK):
-        raise ValueError(f'{option} {path}: not writable')
 
 
 def write_output_json(path, data, indent=2):

@@ -30,7 +30,7 @@ def build_parser():
     explore.add_argument('--object', default='receiver',
                          help='receiver, box, cylinder, sphere, duck, or a path to an .obj/.stl (metres)')
     explore.add_argument('--size', type=arguments.positive, help='rescale so the largest extent is SIZE metres (at '
-                         'most 1)')
+                         'most 1; the default field grid takes up to about 0.4)')
     explore.add_argument('--sim-time', type=arguments.sim_time, default=60.0, help='simulated exploration time [s]')
     explore.add_argument('--seed', type=arguments.seed, default=1)
     explore.add_argument('--strategy', default='dpf+refine', choices=('dpf', 'dpf+refine', 'random'),

@@ -279,7 +279,8 @@ def check_parameter_sections(path, namespace):
     except yaml.YAMLError as error:
         mark = getattr(error, 'problem_mark', None)
         where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
-        raise ValueError(f'{path}: not YAML: {getattr(error, "problem", None) or "unreadable"}{where}') from None
+        problem = getattr(error, 'problem', None) or str(error).splitlines()[0]  # a ReaderError has no problem
+        raise ValueError(f'{path}: not YAML: {problem}{where}') from None
     if sections is not None and not isinstance(sections, dict):  # an empty file sets nothing
         raise ValueError(f'{path}: not a parameter file (a mapping of node sections, each with ros__parameters)')
     names = [f"{namespace.rstrip('/')}/{name}" for name in ('orchestrator', *dict(NODES))]

@@ -45,6 +45,8 @@ def test_an_output_file_must_be_able_to_exist(tmp_path):
     (tmp_path / 'file').write_text('')
     with pytest.raises(ValueError, match='is not a directory'):
         arguments.require_output_file(tmp_path / 'file' / 'summary.json', '--summary')
+    # a file that exists is written in place: its own permission counts, not its directory's
+    arguments.require_output_file('/proc/self/comm', '--json')
     # where no file can be made (a virtual file system: root may write anywhere else)
     for place, existing in (('/proc/summary.json', '/proc'), ('/proc/new/summary.json', '/proc')):
         with pytest.raises(ValueError, match=f'--summary {place}: cannot write in {existing}: '):

@@ -62,7 +62,7 @@ def test_a_file_that_is_not_text_is_refused_naming_it(tmp_path):
 def test_a_file_that_is_not_yaml_or_not_a_mapping_is_refused_in_one_line_naming_it(tmp_path):
     path = tmp_path / 'params.yaml'
     for text, message in (('foo: [unclosed\n', "not YAML: expected ',' or ']', but got '<stream end>' at line 2"),
-                          ('- 1\n', 'not a parameter file')):
+                          ('- 1\n', 'not a parameter file'), ('a: \x07\n', 'not YAML: unacceptable character')):
         path.write_text(text)
         with pytest.raises(ValueError, match=re.escape(f'{path}: {message}')):
             check_parameter_sections(path, '/tactex')

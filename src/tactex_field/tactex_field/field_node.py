@@ -143,6 +143,8 @@ class FieldNode(Node):
         self._tcp_name = declare(self, 'tcp_name', 'palm_sensor', 'The RCP whose speed is the TCP speed.')
         self._default_strategy = declare(self, 'default_strategy', 'dpf+refine',
                                          f'Strategy of goals that name none: {", ".join(STRATEGIES)}.')
+        if len(set(self._rcp_names)) != len(self._rcp_names):  # the vmc drops targets naming an RCP twice
+            raise ValueError(f"parameter 'rcp_names' names an RCP twice: {list(self._rcp_names)}")
         if self._tcp_name not in self._rcp_names:
             raise ValueError(f"parameter 'tcp_name' = '{self._tcp_name}' is not one of 'rcp_names'")
         if self._default_strategy not in STRATEGIES:

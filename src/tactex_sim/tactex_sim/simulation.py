@@ -15,6 +15,7 @@ the same command sequence always gives the same trajectory.
 
 from dataclasses import dataclass, fields
 from pathlib import Path
+import re
 import tempfile
 from typing import NamedTuple
 
@@ -91,9 +92,14 @@ def single_shape_mesh(mesh_path, directory):
     when convex), so a box exported face by face would collide as six flat hulls, not one solid."""
     if Path(mesh_path).suffix.lower() != '.obj':
         return str(mesh_path)
+    shapes, faces_before = 0, False  # faces before the first 'o'/'g' are a shape of their own
     with open(mesh_path, errors='replace') as lines:
-        shapes = sum(1 for line in lines if line.startswith(('o ', 'g ')))
-    if shapes <= 1:
+        for line in lines:
+            if re.match(r'[og](\s|$)', line):
+                shapes += 1
+            elif not shapes and line.startswith('f') and line[1:2].isspace():
+                faces_before = True
+    if shapes + faces_before <= 1:
         return str(mesh_path)
     path = Path(directory) / f'{Path(mesh_path).stem}-merged.obj'
     trimesh.load(mesh_path, force='mesh').export(path)

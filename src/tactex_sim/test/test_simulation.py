@@ -13,7 +13,7 @@ from tactex_sim.hand_description import default_urdf_path
 from tactex_sim.objects import resolve_object
 from tactex_sim.sensor_model import read_sensors, sensors_from_urdf
 from tactex_sim.simulation import (HandSimulation, Lockstep, PhysicsConfig, collision_surface, command_velocities,
-                                   decimated_mesh, object_collision_is_concave)
+                                   decimated_mesh, object_collision_is_concave, single_shape_mesh)
 
 
 def test_auto_collision_takes_the_hull_of_a_convex_mesh_and_the_triangles_of_a_concave_one():
@@ -44,6 +44,17 @@ def test_an_obj_of_several_shapes_collides_as_one_solid(tmp_path):
         assert min(point[8] for point in inside) < -0.02  # the probe at the centre is deep inside the solid
     finally:
         sim.close()
+
+
+def test_every_way_an_obj_splits_into_shapes_is_merged(tmp_path):
+    triangle = 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n'
+    for name, text, merged in (('one', triangle + 'o a\nf 1 2 3\nf 1 2 4\n', False),
+                               ('none', triangle + 'f 1 2 3\nf 1 2 4\n', False),
+                               ('faces-first', triangle + 'f 1 2 3\no top\nf 1 2 4\n', True),
+                               ('tab-groups', triangle + 'g\tone\nf 1 2 3\ng\ttwo\nf 1 2 4\n', True)):
+        path = tmp_path / f'{name}.obj'
+        path.write_text(text)
+        assert (single_shape_mesh(path, tmp_path) != str(path)) == merged, name
 
 
 def test_a_command_naming_a_joint_twice_is_dropped():

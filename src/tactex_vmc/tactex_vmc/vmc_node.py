@@ -42,6 +42,8 @@ class VmcNode(Node):
         self._frame_id = declare(self, 'world_frame', 'world', 'Frame id of world-frame data.')
         if not urdf_path:
             raise ValueError("parameter 'urdf_path' is empty")
+        if len(set(self._rcp_frames)) != len(self._rcp_frames):  # the field drops states naming an RCP twice
+            raise ValueError(f"parameter 'rcp_frames' names a frame twice: {list(self._rcp_frames)}")
         self._kinematics = HandKinematics(urdf_path, self._rcp_frames)
         viewpoint_names = [n for n in viewpoint_names if n]  # [''] declares the type of an empty list
         self._viewpoints = viewpoint_overrides(self._kinematics.joint_names, viewpoint_names,
