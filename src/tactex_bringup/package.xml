@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>action_msgs</exec_depend>
+  <exec_depend>unique_identifier_msgs</exec_depend>
   <exec_depend>tactex_common</exec_depend>
   <exec_depend>tactex_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>

@@ -17,18 +17,23 @@ import shutil
 import signal
 import tempfile
 import time
+import uuid
 
-from action_msgs.msg import GoalStatus
+from action_msgs.msg import GoalStatus, GoalStatusArray
 import numpy as np
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionClient
+from rclpy.action.client import ClientGoalHandle
 from rclpy.exceptions import InvalidNamespaceException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import qos_profile_action_status_default
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 from rclpy.validate_namespace import validate_namespace
 from sensor_msgs.msg import PointCloud2
+from unique_identifier_msgs.msg import UUID
 import yaml
 
 from tactex_bringup import bag_io, evaluation
@@ -237,10 +242,16 @@ class _Monitor:
         self.feedback = None
         self.node.create_subscription(PointCloud2, 'contact_cloud', self._on_cloud, LOCKSTEP)
         self.node.create_subscription(ExplorationStatus, 'exploration_status', self._on_status, LOCKSTEP)
+        self.goals_seen = set()  # ids of the goals the field's action status has listed (bytes)
+        self.node.create_subscription(GoalStatusArray, 'explore/_action/status', self._on_goal_status,
+                                      qos_profile_action_status_default)
 
     def _on_cloud(self, msg):
         if self.cloud is None or ns_from_time(msg.header.stamp) >= ns_from_time(self.cloud.header.stamp):
             self.cloud = msg
+
+    def _on_goal_status(self, msg):
+        self.goals_seen.update(bytes(status.goal_info.goal_id.uuid) for status in msg.status_list)
 
     def _on_status(self, msg):
         if msg.state == ExplorationStatus.FINISHED:
@@ -260,6 +271,25 @@ class _Monitor:
         except Exception:  # the recorder is not discovered yet  # noqa: BLE001
             return sorted(wanted)
         return sorted(wanted - {name for name, _ in subscriptions})
+
+
+def goal_sender(client, goal, feedback, goals_seen):
+    """The ``send()`` of resend_until_answered for an Explore ``goal``: each call sends it under a new goal id,
+    unless the action status has listed (``goals_seen``, ids as bytes) one sent before. The field then runs that
+    goal although its answer was lost (rclpy starts a goal whose answer Fast DDS timed out sending), and a resend
+    would start a second run after it: the call returns a future already holding that goal's handle instead."""
+    sent = []
+
+    def send():
+        started = next((goal_id for goal_id in sent if bytes(goal_id.uuid) in goals_seen), None)
+        if started is not None:
+            future = Future()
+            future.set_result(ClientGoalHandle(client, started, Explore.Impl.SendGoalService.Response(accepted=True)))
+            return future
+        goal_id = UUID(uuid=list(uuid.uuid4().bytes))
+        sent.append(goal_id)
+        return client.send_goal_async(goal, feedback_callback=feedback, goal_uuid=goal_id)
+    return send
 
 
 def check_parameter_sections(path, namespace):
@@ -441,9 +471,7 @@ class Run:
         def feedback(msg):
             self.monitor.feedback = msg.feedback
 
-        def send():
-            return self.monitor.client.send_goal_async(goal, feedback_callback=feedback)
-
+        send = goal_sender(self.monitor.client, goal, feedback, self.monitor.goals_seen)
         try:
             handle = resend_until_answered(send, self.spin, *self.monitor.goal_answer, 'Explore goal')
         except TimeoutError as error:

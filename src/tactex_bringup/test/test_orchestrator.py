@@ -188,3 +188,27 @@ def test_the_final_cloud_counts_as_received_only_when_stamped_at_or_after_the_fi
     finally:
         rclpy.try_shutdown(context=context)
         lease.release()
+
+
+def test_a_goal_the_field_took_whose_answer_was_lost_is_followed_not_sent_again():
+    """rclpy starts a goal whose answer Fast DDS timed out sending: a resend would run the exploration twice."""
+    from rclpy.task import Future
+
+    class Client:
+        def __init__(self):
+            self.sent = []
+
+        def send_goal_async(self, goal, feedback_callback=None, goal_uuid=None):
+            self.sent.append(goal_uuid)
+            return Future()   # the answer is lost
+
+    client, seen = Client(), set()
+    send = orchestrator.goal_sender(client, 'goal', None, seen)
+    first = send()
+    assert not first.done() and len(client.sent) == 1
+    send()                                          # not seen in the action status yet: sent again, a new id
+    assert len(client.sent) == 2 and bytes(client.sent[0].uuid) != bytes(client.sent[1].uuid)
+    seen.add(bytes(client.sent[0].uuid))            # the status lists the first: the field is running it
+    followed = send()
+    assert len(client.sent) == 2 and followed.done()
+    assert followed.result().accepted and bytes(followed.result().goal_id.uuid) == bytes(client.sent[0].uuid)
