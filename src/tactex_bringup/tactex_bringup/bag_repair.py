@@ -77,7 +77,6 @@ def damage(mcap_path):
         counted = Counter()
         for connection in reader.connections:
             counted[connection.topic] += connection.msgcount
-        totals = {'in all': reader.message_count}
         held = Counter(connection.topic for connection, _, _ in reader.messages())  # decodes every chunk
     except DECODING_ERRORS as error:
         return f'{mcap_path.name}: a chunk does not decode ({one_line(error)})'
@@ -87,7 +86,8 @@ def damage(mcap_path):
         return f'metadata.yaml counts {counted.total()} messages, {mcap_path.name} holds {held.total()}'
     # the totals too, of the bag and of its file: a reader takes them as the message count (rosbags does)
     information = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    totals.update((f'for {entry.get("path")}', entry.get('message_count')) for entry in information.get('files') or ())
+    totals = {'in all': information.get('message_count'),
+              **{f'for {entry.get("path")}': entry.get('message_count') for entry in information.get('files') or ()}}
     for where, total in totals.items():
         if total != held.total():
             return f'metadata.yaml counts {total} messages {where}, {mcap_path.name} holds {held.total()}'

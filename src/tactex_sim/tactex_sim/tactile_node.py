@@ -73,10 +73,10 @@ class TactileNode(Node):
 
     def _on_raw_contacts(self, msg):
         stamp_ns = ns_from_time(msg.header.stamp)
-        if self._last_stamp is not None and stamp_ns <= ns_from_time(self._last_stamp):
+        last_ns = None if self._last_stamp is None else ns_from_time(self._last_stamp)
+        if last_ns is not None and stamp_ns <= last_ns:
             return  # a repeated or stale step (e.g. transient-local history after a restart)
-        if stamp_ns < 0 or (self._last_stamp is not None and stamp_ns - ns_from_time(self._last_stamp)
-                            > self._max_step_ns):
+        if stamp_ns < 0 or (last_ns is not None and stamp_ns - last_ns > self._max_step_ns):
             # answered, it would become the last step and every real one after it stale: the loop would stall
             self.get_logger().warn(f'dropping raw_contacts stamped {stamp_ns * 1e-9:.3f} s: before the start of sim '
                                    'time or further ahead of the last step than max_step', throttle_duration_sec=2.0)
